@@ -1,0 +1,309 @@
+"""Algorithm 1 of the paper: engagement, priorities, escape references [62]-[71].
+
+Our reading of the algorithm, with the choices the paper leaves open (named ``Choice`` here and
+in the README):
+
+* Engagement (lines 3-8). Agent i engages object o (another agent, a rectangular or a circular
+  obstacle) when their gap is below the safety distance mu AND o stands in i's way: the segment
+  from i's centre to its formation point, inflated by alpha_i [66], touches o (Choice: the
+  paper engages on distance alone; without the "in the way" test an agent that has just been
+  released re-engages at once and detours around a neighbour it is merely passing).
+* Release (line 31). i drops o once that inflated segment is clear of o (Choice for the
+  paper's unspecified mu~_ij). An agent also drops another agent that sits on its own
+  formation point: going round it cannot help, the other one has to move (Choice; this fixes
+  a deadlock of the published algorithm where the lower-priority agent waits forever for a
+  higher-priority agent circling it).
+* Yielding (lines 14-17, 35). An agent stands still (rho = 0) while a higher-priority agent
+  (smaller index) is escaping around it, unless it is engaged with two or more agents.
+* Side (lines 18-21). sigma = -1 (pass on the left, clockwise round o) if
+  Lambda = max x^e + min x^e of o's corners in the escape frame is >= 0, else +1. For a circle,
+  the sign of its centre's x^e [69], [70].
+* Escape points (lines 39-41). Each engagement walks round o's escape polygon: the four
+  corners of o inflated by alpha_i [62]-[65], or, for a circle, an octagon whose edges lie at
+  r_e [71] from the centre, its first vertex the paper's point [69]/[70] pushed out by
+  1/cos(pi/8). The first vertex is the paper's min |x^e| with sigma x^e > 0 (ties to the
+  nearer one; stepped back along the walk while the straight way to it crosses o). When the
+  agent comes within eps of its escape point (line 26), t_e := now, the frame is rebuilt and
+  that engagement moves on to its next vertex in the sigma direction (Choice: the paper does
+  not say which point follows; walking round a convex polygon in one direction always makes
+  progress and never oscillates). With several engagements, the escape point is the current
+  vertex with the least |x^e| (line 40). Heading reference phi_id = phi_if(t_e).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .potentials import wrap_angle
+from .geometry import (
+    point_rect,
+    segment_point_distance,
+    segment_rect_distance,
+    vertices,
+)
+
+AGENT, RECT, CIRCLE = "agent", "rect", "circle"
+TRACKING, ESCAPING, YIELDING = "tracking", "escaping", "yielding"
+_OCTAGON_STRETCH = 1.0 / np.cos(np.pi / 8)
+
+
+@dataclass
+class Engagement:
+    """One engagement I_io = 1 of agent i with object o, and where i is in its walk round o."""
+
+    kind: str
+    index: int
+    t_engaged: float
+    sigma: int
+    waypoint: int
+    octagon_angle_rad: float = 0.0
+
+
+def escape_frame_angle(origin, goal) -> float:
+    """phi_e of Algorithm 1 line 11: in the frame R(phi_e), the goal lies on +y."""
+    return -np.pi / 2 + np.arctan2(goal[1] - origin[1], goal[0] - origin[0])
+
+
+def to_frame(points, origin, phi_e):
+    """P^e = R(phi_e) (P - origin) for points of shape (..., 2); returns x^e, y^e."""
+    c, s = np.cos(phi_e), np.sin(phi_e)
+    d = np.asarray(points, dtype=float) - origin
+    return c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]
+
+
+class Avoidance:
+    """The bookkeeping of Algorithm 1 for all agents; touches only engaged pairs."""
+
+    def __init__(self, n: int, params, half_diag_m: np.ndarray):
+        self.n = n
+        self.params = params
+        self.alpha = half_diag_m + params.eta_m  # [66]
+        self.half_diag = half_diag_m
+        self.engaged: list[dict[tuple[str, int], Engagement]] = [dict() for _ in range(n)]
+        self.frame_origin = np.zeros((n, 2))
+        self.frozen_heading = np.zeros(n)
+        self.target = np.full((n, 2), np.nan)
+        self._target_key: list[tuple[str, int] | None] = [None] * n
+        self._progress_ref: list = [None] * n
+        self._progress_dist = np.full(n, np.inf)
+        self._progress_t = np.zeros(n)
+        self._last_rho = np.ones(n)
+        self._yield_until = np.full(n, -np.inf)
+
+    # ----- the objects an agent can engage ------------------------------------------------
+    def _shape(self, key, q, agents, obstacles):
+        kind, k = key
+        if kind == AGENT:
+            return (q[k, 0], q[k, 1], q[k, 2], agents.length_m[k], agents.width_m[k])
+        if kind == RECT:
+            return tuple(obstacles.rects[k])
+        return tuple(obstacles.circles[k])
+
+    def _corridor_distance(self, p, goal, key, shape):
+        """Distance from the straight way p -> goal to the object (0 if it crosses it)."""
+        a = (np.asarray(p[0]), np.asarray(p[1]), np.asarray(goal[0]), np.asarray(goal[1]))
+        if key[0] == CIRCLE:
+            return float(segment_point_distance(*a, shape[0], shape[1]) - shape[2])
+        return float(segment_rect_distance(*a, *shape))
+
+    def _point_distance(self, p, key, shape):
+        if key[0] == CIRCLE:
+            return float(np.hypot(p[0] - shape[0], p[1] - shape[1]) - shape[2])
+        return float(point_rect(p[0], p[1], *shape).dist)
+
+    def _waypoints(self, i, eng, shape):
+        """The escape polygon of ``eng`` for agent i, clockwise, shape (m, 2)."""
+        if eng.kind == CIRCLE:
+            r_e = shape[2] + self.alpha[i]  # [71]: r_obj + sqrt(a^2 + b^2)/2 + eta
+            ang = eng.octagon_angle_rad - np.arange(8) * np.pi / 4
+            rad = r_e * _OCTAGON_STRETCH
+            return np.stack([shape[0] + rad * np.cos(ang), shape[1] + rad * np.sin(ang)], axis=-1)
+        return vertices(*shape, inflate=self.alpha[i])  # [62]-[65]
+
+    # ----- the algorithm ------------------------------------------------------------------
+    def update(self, t, q, qf, goal, agents, obstacles, close_pairs, close_obstacles,
+               formation_heading):
+        """One pass of Algorithm 1 at time t.
+
+        close_pairs: (i, j) with i seeing j and d_ij < mu_m (ordered both ways).
+        close_obstacles: (i, kind, k) with i sensing obstacle k and gap < mu_obstacle_m.
+        goal: (n, 2) where each agent is heading for: its formation point, looked ahead along
+            the formation's motion (the paper's frame and corridor use p_if itself, which is
+            useless for a moving formation: a tracking agent sits on it, so "the way to it"
+            has no direction. Choice: p_if + lookahead_s * pdot_if).
+        formation_heading: phi_if(t) for every agent (frozen into phi_id on events).
+        Returns rho (n,), escape target (n, 2) or NaN, heading ref (n,), mode (n,).
+        """
+        # Choice: agents engage each other only when a tracking agent is stuck: it has not
+        # come closer to its formation reference (position and heading) for stall_time_s.
+        # While agents flow, the collision potential alone slides them past each other, as in
+        # the paper's own runs; the escape walk and the yielding of Algorithm 1 break the
+        # deadlocks the potential cannot (head-on, swaps, neighbours turning into each other).
+        self.goal = goal
+        stuck = np.zeros(self.n, dtype=bool)
+        r = self.half_diag
+        for i in range(self.n):
+            if not self.engaged[i]:
+                dist = float(np.hypot(*(q[i, :2] - qf[i, :2])) + r[i] * abs(wrap_angle(q[i, 2] - qf[i, 2])))
+                stuck[i] = dist > self.params.eps_m and self._stalled(i, t, dist, None, 0)
+        self._yield_until[self._yield_until < t] = -np.inf
+        # lines 3-8, with the "in the way" test, and sides (18-21)
+        for i, key in [(i, (AGENT, j)) for i, j in close_pairs] + [
+            (i, (kind, k)) for i, kind, k in close_obstacles
+        ]:
+            if key in self.engaged[i] or (key[0] == AGENT and not stuck[i]):
+                continue
+            shape = self._shape(key, q, agents, obstacles)
+            if self._blocks(i, key, shape, q, qf, for_engaging=True):
+                self._engage(i, key, shape, t, q, qf, formation_heading)
+            elif key[0] == AGENT and i < key[1]:
+                # stuck beside a lower-priority neighbour that is not in the way (two agents
+                # turning into each other): it yields for a while, and is nudged aside
+                self._yield_until[key[1]] = t + self.params.stall_time_s
+
+        for i in range(self.n):
+            eng = self.engaged[i]
+            if not eng:
+                continue
+            # line 31: release what no longer stands in the way
+            for key in list(eng):
+                shape = self._shape(key, q, agents, obstacles)
+                if not self._blocks(i, key, shape, q, qf, for_engaging=False):
+                    del eng[key]
+            if not eng:
+                self.target[i] = np.nan
+                self._target_key[i] = None
+                continue
+            key = self._target_key[i]
+            if key not in eng:  # nothing followed yet, or what was followed is released
+                self._choose_target(i, q, qf, agents, obstacles)
+                key = self._target_key[i]
+            e = eng[key]
+            shape = self._shape(key, q, agents, obstacles)
+            self.target[i] = self._waypoints(i, e, shape)[e.waypoint]
+            # line 26: escape point reached -> t_e := now, next vertex, new frame.
+            # Choice: an escape point the agent has stopped getting closer to (another agent
+            # or a corner holds it off) counts as reached, so the walk goes on.
+            dist = float(np.hypot(*(q[i, :2] - self.target[i])))
+            if dist < self.params.eps_m or self._stalled(i, t, dist, key, e.waypoint):
+                goal_inside = self._point_distance(self.goal[i], key, shape) <= self.alpha[i]
+                if not goal_inside:  # a static goal inside an obstacle: hold, don't circle
+                    m = len(self._waypoints(i, e, shape))
+                    e.waypoint = (e.waypoint + (1 if e.sigma < 0 else -1)) % m
+                self.frame_origin[i] = q[i, :2]
+                self.frozen_heading[i] = formation_heading[i]
+                self._choose_target(i, q, qf, agents, obstacles)
+
+        return self._priorities()
+
+    def _stalled(self, i, t, dist, key, waypoint) -> bool:
+        """True once agent i has not come closer to the same reference for stall_time_s."""
+        ref = (key, waypoint)
+        if (self._progress_ref[i] != ref or dist < self._progress_dist[i] - 0.05
+                or self._last_rho[i] == 0):
+            self._progress_ref[i], self._progress_dist[i], self._progress_t[i] = ref, dist, t
+            return False
+        if t - self._progress_t[i] > self.params.stall_time_s:
+            self._progress_ref[i] = None
+            return True
+        return False
+
+    def _blocks(self, i, key, shape, q, qf, for_engaging):
+        """Does object ``key`` stand in agent i's way to its formation point?"""
+        alpha = self.alpha[i]
+        if key[0] == AGENT:
+            # Choice: a neighbour sitting on i's formation point is never gone round.
+            if self._point_distance(self.goal[i], key, shape) <= alpha:
+                return False
+        # hysteresis: engage when the agent's own sweep touches o, release once it clears by eta
+        width = self.half_diag[i] if for_engaging else alpha
+        return self._corridor_distance(q[i, :2], self.goal[i], key, shape) <= width
+
+    def _engage(self, i, key, shape, t, q, qf, formation_heading):
+        """Record t_io (line 5), rebuild the frame at p_i(t_e), t_e = t_io, pick a side."""
+        origin = q[i, :2].copy()
+        phi_e = escape_frame_angle(origin, self.goal[i])
+        self.frame_origin[i] = origin
+        self.frozen_heading[i] = formation_heading[i]
+        if key[0] == CIRCLE:
+            xe, _ = to_frame(np.asarray(shape[:2]), origin, phi_e)
+            sigma = -1 if xe > 0 else 1
+            # [69]/[70]: the point beside the circle on the passing side; vertex 0 is on the
+            # frame's +x (right) side, vertex 4 on its left.
+            eng = Engagement(key[0], key[1], t, sigma, 4 if sigma < 0 else 0, phi_e)
+        else:
+            corners = vertices(*shape)
+            xe, _ = to_frame(corners, origin, phi_e)
+            lam = xe.max() + xe.min()
+            sigma = -1 if lam >= 0 else 1
+            eng = Engagement(key[0], key[1], t, sigma, 0)
+            eng.waypoint = self._first_vertex(i, eng, shape, origin, phi_e)
+        self.engaged[i][key] = eng
+
+    def _first_vertex(self, i, eng, shape, origin, phi_e) -> int:
+        """Line 40 for a new engagement, made safe to drive to in a straight line."""
+        wp = self._waypoints(i, eng, shape)
+        xe, _ = to_frame(wp, origin, phi_e)
+        ok = eng.sigma * xe > 0
+        dist = np.hypot(*(wp - origin).T)
+        if not ok.any():
+            k = int(np.argmax(eng.sigma * xe))
+        else:
+            score = np.where(ok, np.abs(xe), np.inf)
+            best = score.min()
+            ties = np.flatnonzero(score <= best + 1e-9)
+            k = int(ties[np.argmin(dist[ties])])
+        step_back = 1 if eng.sigma > 0 else -1
+        for _ in range(len(wp) - 1):
+            crossing = segment_rect_distance(
+                np.asarray(origin[0]), np.asarray(origin[1]),
+                np.asarray(wp[k, 0]), np.asarray(wp[k, 1]), *shape)
+            if crossing > 0:
+                break
+            k = (k + step_back) % len(wp)
+        return k
+
+    def _choose_target(self, i, q, qf, agents, obstacles):
+        """Lines 39-41: the current vertex with the least |x^e| over i's engagements."""
+        origin = self.frame_origin[i]
+        phi_e = escape_frame_angle(origin, self.goal[i])
+        best, best_key, best_point = np.inf, None, None
+        for key, e in self.engaged[i].items():
+            shape = self._shape(key, q, agents, obstacles)
+            point = self._waypoints(i, e, shape)[e.waypoint]
+            xe, _ = to_frame(point, origin, phi_e)
+            if abs(xe) < best:
+                best, best_key, best_point = abs(xe), key, point
+        self.target[i] = best_point
+        self._target_key[i] = best_key
+
+    def _priorities(self):
+        """rho_i: stand still while a higher-priority agent goes round you (lines 14-17, 35)."""
+        n = self.n
+        rho = np.ones(n)
+        partners: list[set[int]] = [set() for _ in range(n)]  # sum_j I_ij of line 35
+        escaped_by_higher = np.zeros(n, dtype=bool)
+        for i in range(n):
+            for kind, j in self.engaged[i]:
+                if kind != AGENT:
+                    continue
+                partners[i].add(j)
+                partners[j].add(i)
+                if i < j:
+                    escaped_by_higher[j] = True
+        involved = np.array([len(p) for p in partners])
+        yielding = escaped_by_higher | (self._yield_until >= 0)
+        if self.params.yield_rule == "paper":
+            yielding &= involved < 2
+        rho[yielding] = 0.0
+        self._last_rho = rho
+        mode = np.array([ESCAPING if self.engaged[i] else TRACKING for i in range(n)], dtype=object)
+        mode[yielding] = YIELDING
+        return rho, mode
+
+    def forget_agent(self, index: int) -> None:
+        """Drop every engagement with agent ``index`` (it left the simulation)."""
+        for eng in self.engaged:
+            eng.pop((AGENT, index), None)

@@ -1,0 +1,211 @@
+"""The control law [48]-[49] and a guarded integrator of qdot = u [18].
+
+``FormationController.command`` evaluates the distributed law for every agent at one instant;
+``FormationController.step`` advances the closed loop over an outer step of any length by
+sub-steps that can never make two shapes touch.
+
+The guard. Over a sub-step of length h an agent moving with translation dp and rotation dphi
+moves none of its points farther than s_i = |dp| + |dphi| r_i (r_i its half-diagonal). Each
+agent's clearance g_i is its least gap to what it sees, capped by a horizon that bounds the gap
+to what it does not see (R_i - r_i - r_max for agents, nu_i - r_i for obstacles). The step is
+chosen so that s_i <= f g_i / 2 (f = ``guard_fraction``), and where the minimum sub-step would
+exceed it the agent's motion is scaled down to it. Then s_i + s_j <= f g_ij for every pair and
+s_i <= f g_ik for every static obstacle, so every gap keeps at least (1 - f) of itself over
+every sub-step, in continuous time, not only at the sample points: no collision at any step
+length.
+
+Integration. The goal term of [49] with a tracked reference q_d(t) is linear,
+qdot = -c k (q - q_d) + qdot_d, and is integrated exactly over the sub-step (exponential
+decay of the error towards the moving reference); the repulsion terms -c D, -c E are
+integrated by explicit Euler, which the guard keeps stable. Both integrate the same ODE [61].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .avoidance import AGENT, CIRCLE, RECT, TRACKING, Avoidance
+from .formations import Formation
+from .geometry import point_rect, rect_circle_distance, rect_rect_distance
+from .model import Agents, ControlParams, Obstacles
+from .potentials import repulsion, wrap_angle
+
+
+@dataclass(frozen=True)
+class Command:
+    """The law evaluated at one instant for all n agents.
+
+    rho (n,); q_ref (n, 3) is q_id, q_formation (n, 3) is q_if; q_ref_dot (n, 3) is qdot_id;
+    tracking (n,) marks agents whose q_id is q_if; repulse (n, 3) is -(c1 D, c2 E), the
+    velocity the collision and obstacle potentials ask for; clearance_m (n,) is g_i;
+    mode (n,) is tracking / escaping / yielding; u (n, 3) is the commanded velocity [49].
+    """
+
+    rho: np.ndarray
+    q_ref: np.ndarray
+    q_ref_dot: np.ndarray
+    q_formation: np.ndarray
+    tracking: np.ndarray
+    repulse: np.ndarray
+    clearance_m: np.ndarray
+    mode: np.ndarray
+    u: np.ndarray
+
+
+class FormationController:
+    """The distributed controller for n rectangular agents and a formation reference."""
+
+    def __init__(self, params: ControlParams, agents: Agents, formation: Formation):
+        if formation.n != agents.n:
+            raise ValueError(f"formation: expected {agents.n} agents, got {formation.n}")
+        agents.check_ranges(params)
+        self.params = params
+        self.agents = agents
+        self.formation = formation
+        self.avoidance = Avoidance(agents.n, params, agents.half_diagonal_m)
+        i, j = np.triu_indices(agents.n, k=1)
+        self._pairs = (i, j)
+
+    # ----- the law --------------------------------------------------------------------------
+    def command(self, t: float, q: np.ndarray, obstacles: Obstacles) -> Command:
+        """u_i of [49] for every agent at time t, state q (n, 3)."""
+        p, ag = self.params, self.agents
+        n = ag.n
+        q_f, q_f_dot = self.formation.reference(t)
+        grad = np.zeros((n, 3))  # Omega of [48] without the goal term: (D_i, E_i)
+        r = ag.half_diagonal_m
+        clearance = np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
+
+        close_pairs: list[tuple[int, int]] = []
+        i, j = self._pairs
+        if i.size:
+            centre = np.hypot(q[j, 0] - q[i, 0], q[j, 1] - q[i, 1])
+            sees_ij, sees_ji = centre <= ag.comm_range_m[i], centre <= ag.comm_range_m[j]
+            keep = sees_ij | sees_ji
+            i, j, sees_ij, sees_ji = i[keep], j[keep], sees_ij[keep], sees_ji[keep]
+            if i.size:
+                pd = rect_rect_distance(q[i, 0], q[i, 1], q[i, 2], ag.length_m[i], ag.width_m[i],
+                                        q[j, 0], q[j, 1], q[j, 2], ag.length_m[j], ag.width_m[j])
+                _, dbeta = repulsion(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
+                # [29]: beta_ij enters phi once; each agent descends it w.r.t. its own pose
+                np.add.at(grad, i[sees_ij], (dbeta[:, None] * pd.grad_i)[sees_ij])
+                np.add.at(grad, j[sees_ji], (dbeta[:, None] * pd.grad_j)[sees_ji])
+                np.minimum.at(clearance, i[sees_ij], pd.dist[sees_ij])
+                np.minimum.at(clearance, j[sees_ji], pd.dist[sees_ji])
+                close = pd.dist < p.mu_m
+                close_pairs = [(a, b) for a, b in zip(i[close & sees_ij], j[close & sees_ij])]
+                close_pairs += [(b, a) for a, b in zip(i[close & sees_ji], j[close & sees_ji])]
+
+        close_obstacles: list[tuple[int, str, int]] = []
+        for kind, arr in ((RECT, obstacles.rects), (CIRCLE, obstacles.circles)):
+            if not len(arr):
+                continue
+            ai, ok = np.divmod(np.arange(n * len(arr)), len(arr))
+            if kind == RECT:
+                o = arr[ok]
+                seen = point_rect(q[ai, 0], q[ai, 1], *o.T).dist <= ag.sensing_range_m[ai]
+                ai, ok = ai[seen], ok[seen]
+                o = arr[ok]
+                od = rect_rect_distance(q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai],
+                                        ag.width_m[ai], *o.T)
+            else:
+                o = arr[ok]
+                centre_gap = np.hypot(q[ai, 0] - o[:, 0], q[ai, 1] - o[:, 1]) - o[:, 2]
+                seen = centre_gap <= ag.sensing_range_m[ai]
+                ai, ok = ai[seen], ok[seen]
+                o = arr[ok]
+                od = rect_circle_distance(q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai],
+                                          ag.width_m[ai], *o.T)
+            if not ai.size:
+                continue
+            _, dtheta = repulsion(od.dist, p.k_obstacle, p.a_obstacle, p.b_obstacle,
+                                  p.smooth_order)  # [32]
+            np.add.at(grad, ai, dtheta[:, None] * od.grad_i)
+            np.minimum.at(clearance, ai, od.dist)
+            close = od.dist < p.mu_obstacle_m
+            close_obstacles += [(a, kind, b) for a, b in zip(ai[close], ok[close])]
+
+        ahead = p.lookahead_s * q_f_dot[:, :2]
+        reach = np.hypot(ahead[:, 0], ahead[:, 1])
+        cap = self.avoidance.alpha / np.maximum(reach, 1e-12)
+        goal = q_f[:, :2] + ahead * np.minimum(1.0, cap)[:, None]
+        rho, mode = self.avoidance.update(t, q, q_f, goal, ag, obstacles, close_pairs,
+                                          close_obstacles, q_f[:, 2])
+        target = self.avoidance.target
+        tracking = np.isnan(target[:, 0])
+        q_ref = q_f.copy()
+        q_ref_dot = q_f_dot.copy()
+        esc = ~tracking
+        q_ref[esc, :2] = target[esc]
+        q_ref[esc, 2] = self.avoidance.frozen_heading[esc]
+        q_ref_dot[esc] = 0.0  # while avoiding, qdot_id = 0
+
+        repulse = -np.column_stack([p.c1 * grad[:, 0], p.c1 * grad[:, 1], p.c2 * grad[:, 2]])
+        err = q - q_ref
+        err[:, 2] = wrap_angle(err[:, 2])  # Choice: heading error wrapped to (-pi, pi]
+        gain = np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
+        # [49]. Choice: rho gates the goal term only; a yielding agent still obeys the
+        # collision potential, so the agent it yields to can nudge it aside in a crowd.
+        u = rho[:, None] * (-gain * err + q_ref_dot) + repulse
+        return Command(rho, q_ref, q_ref_dot, q_f, tracking, repulse, clearance, mode, u)
+
+    # ----- the integrator -------------------------------------------------------------------
+    def step(self, t: float, q: np.ndarray, dt: float, obstacles: Obstacles):
+        """Advance the closed loop from t to t + dt; returns (q, last Command, sub-steps)."""
+        p, ag = self.params, self.agents
+        q = np.array(q, dtype=float)
+        r = ag.half_diagonal_m
+        gain = np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
+        end = t + dt
+        substeps = 0
+        cmd = None
+        while end - t > 1e-12:
+            cmd = self.command(t, q, obstacles)
+            bound = p.guard_fraction * cmd.clearance_m / 2
+            speed = np.hypot(cmd.u[:, 0], cmd.u[:, 1]) + np.abs(cmd.u[:, 2]) * r
+            moving = speed > 0
+            h = min(end - t, p.max_substep_s)
+            if moving.any():
+                h = min(h, max(p.min_substep_s, float(np.min(bound[moving] / speed[moving]))))
+            h = min(h, end - t)
+            dq = self._displacement(t, h, q, cmd, gain)
+            # per-agent speed and turn-rate limits
+            lin = np.hypot(dq[:, 0], dq[:, 1])
+            over = lin > ag.max_speed_mps * h
+            if over.any():
+                dq[over, :2] *= (ag.max_speed_mps[over] * h / lin[over])[:, None]
+            dq[:, 2] = np.clip(dq[:, 2], -ag.max_turn_rate_radps * h, ag.max_turn_rate_radps * h)
+            # the guard: no point of agent i moves farther than f g_i / 2
+            s = np.hypot(dq[:, 0], dq[:, 1]) + np.abs(dq[:, 2]) * r
+            over = s > bound
+            if over.any():
+                dq[over] *= (np.maximum(bound[over], 0.0) / s[over])[:, None]
+            q += dq
+            t += h
+            substeps += 1
+        return q, cmd, substeps
+
+    def _displacement(self, t, h, q, cmd: Command, gain):
+        """Exact goal term plus Euler repulsion over one sub-step, zero where rho = 0."""
+        ref_now = cmd.q_ref
+        ref_next = ref_now.copy()
+        if cmd.tracking.any():
+            q_next, _ = self.formation.reference(t + h)
+            ref_next[cmd.tracking] = q_next[cmd.tracking]
+        err = q - ref_now
+        err[:, 2] = wrap_angle(err[:, 2])
+        d_ref = ref_next - ref_now
+        d_ref[:, 2] = wrap_angle(d_ref[:, 2])
+        dq = d_ref - (1.0 - np.exp(-gain * h)) * err
+        return cmd.rho[:, None] * dq + h * cmd.repulse
+
+    def reset_agent(self, index: int) -> None:
+        """Forget the avoidance state that involves agent ``index``."""
+        self.avoidance.engaged[index].clear()
+        self.avoidance.target[index] = np.nan
+        self.avoidance.forget_agent(index)
+
+
+__all__ = ["Command", "FormationController", "AGENT", "TRACKING"]

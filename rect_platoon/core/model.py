@@ -1,0 +1,162 @@
+"""The controller's inputs: parameters, agents and obstacles, validated on construction."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .geometry import half_diagonal
+
+
+def _positive(name: str, value: float, strict: bool = True) -> None:
+    bad = not np.all(np.asarray(value) > 0) if strict else not np.all(np.asarray(value) >= 0)
+    if bad:
+        kind = "positive" if strict else "non-negative"
+        raise ValueError(f"{name}: expected a {kind} number, got {value}")
+
+
+@dataclass(frozen=True)
+class ControlParams:
+    """Every gain and threshold of FORMULAS.md, with the paper's Section V values as defaults.
+
+    Gains: ``c1`` (C1 = c1 I), ``k1`` (K1 = k1 I), ``c2``, ``k2`` [27], [49].
+    Collision potential beta [29]: ``k_agent``, ``a_agent``, ``b_agent`` (b in m^2: beta
+    vanishes beyond a gap of sqrt(b)). Obstacle potential theta [32]: ``k_obstacle``,
+    ``a_obstacle``, ``b_obstacle``. ``smooth_order`` is p of the smooth step h.
+    Algorithm 1: safety distances ``mu_m`` (agents) and ``mu_obstacle_m``, ``eps_m`` (escape
+    point reached), ``eta_m`` (margin of alpha_i [66] and r_e [71]).
+    Integrator: a sub-step may use at most ``guard_fraction`` of a clearance; sub-steps are at
+    most ``max_substep_s`` and at least ``min_substep_s`` long (below that the guard scales the
+    motion down instead of shortening the step).
+    """
+
+    c1: float = 1e4
+    k1: float = 1e-4
+    c2: float = 1e4
+    k2: float = 1e-4
+    k_agent: float = 1e-5
+    a_agent: float = 0.0
+    b_agent: float = 0.5
+    k_obstacle: float = 1e-5
+    a_obstacle: float = 0.0
+    b_obstacle: float = 0.5
+    smooth_order: int = 2
+    mu_m: float = 0.8
+    mu_obstacle_m: float = 0.8
+    eps_m: float = 0.2
+    eta_m: float = 0.6
+    yield_rule: str = "strict"
+    stall_time_s: float = 1.0
+    lookahead_s: float = 1.0
+    guard_fraction: float = 0.5
+    max_substep_s: float = 0.05
+    min_substep_s: float = 1e-3
+
+    def __post_init__(self):
+        for name in ("c1", "k1", "c2", "k2", "k_agent", "k_obstacle", "b_agent", "b_obstacle",
+                     "mu_m", "mu_obstacle_m", "eps_m", "eta_m", "max_substep_s",
+                     "min_substep_s"):
+            _positive(name, getattr(self, name))
+        for name in ("a_agent", "a_obstacle"):
+            _positive(name, getattr(self, name), strict=False)
+        if self.a_agent >= self.b_agent:
+            raise ValueError(f"a_agent: expected a_agent < b_agent [30], got {self.a_agent}")
+        if self.a_obstacle >= self.b_obstacle:
+            raise ValueError(f"a_obstacle: expected a_obstacle < b_obstacle [33], got {self.a_obstacle}")
+        if not isinstance(self.smooth_order, int) or self.smooth_order < 1:
+            raise ValueError(f"smooth_order: expected an integer >= 1, got {self.smooth_order}")
+        if self.yield_rule not in ("strict", "paper"):
+            raise ValueError(f"yield_rule: expected 'strict' or 'paper', got {self.yield_rule!r}")
+        if not 0 < self.guard_fraction < 1:
+            raise ValueError(f"guard_fraction: expected a number in (0, 1), got {self.guard_fraction}")
+        if self.min_substep_s > self.max_substep_s:
+            raise ValueError("min_substep_s: expected at most max_substep_s")
+
+
+def _per_agent(name: str, value, n: int) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class Agents:
+    """The agents' fixed properties, one entry per agent; agent 0 has the highest priority.
+
+    ``comm_range_m`` is R_i (neighbours whose centres are within it are seen),
+    ``sensing_range_m`` is nu_i (obstacles whose nearest point is within it of the agent's
+    centre are seen). Speed and turn-rate limits default to none.
+    """
+
+    length_m: np.ndarray
+    width_m: np.ndarray
+    comm_range_m: np.ndarray = field(default=10.0)
+    sensing_range_m: np.ndarray = field(default=10.0)
+    max_speed_mps: np.ndarray = field(default=np.inf)
+    max_turn_rate_radps: np.ndarray = field(default=np.inf)
+
+    def __post_init__(self):
+        n = np.asarray(self.length_m).size
+        for name in ("length_m", "width_m", "comm_range_m", "sensing_range_m",
+                     "max_speed_mps", "max_turn_rate_radps"):
+            object.__setattr__(self, name, _per_agent(name, getattr(self, name), n))
+            _positive(name, getattr(self, name))
+
+    @property
+    def n(self) -> int:
+        return self.length_m.size
+
+    @property
+    def half_diagonal_m(self) -> np.ndarray:
+        return half_diagonal(self.length_m, self.width_m)
+
+    def check_ranges(self, params: ControlParams) -> None:
+        """R_i and nu_i must reach past the safety distances, else a collision goes unseen."""
+        r = self.half_diagonal_m
+        need_r = r + r.max() + params.mu_m
+        need_nu = r + params.mu_obstacle_m
+        if np.any(self.comm_range_m <= need_r):
+            i = int(np.argmax(self.comm_range_m <= need_r))
+            raise ValueError(f"comm_range_m: agent {i} needs more than {need_r[i]:.3f} m "
+                             f"(two half-diagonals plus mu_m), got {self.comm_range_m[i]}")
+        if np.any(self.sensing_range_m <= need_nu):
+            i = int(np.argmax(self.sensing_range_m <= need_nu))
+            raise ValueError(f"sensing_range_m: agent {i} needs more than {need_nu[i]:.3f} m "
+                             f"(half-diagonal plus mu_obstacle_m), got {self.sensing_range_m[i]}")
+
+
+@dataclass(frozen=True)
+class Obstacles:
+    """Rectangular and circular obstacles at one instant.
+
+    ``rects``: (M, 5) rows of x_m, y_m, heading_rad, length_m, width_m.
+    ``circles``: (K, 3) rows of x_m, y_m, radius_m.
+    ``rect_ids``/``circle_ids`` name them; ``*_sources`` say where each came from
+    (scenario, parked, vehicle, pedestrian, polygon).
+    """
+
+    rects: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))
+    circles: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    rect_ids: tuple[str, ...] = ()
+    circle_ids: tuple[str, ...] = ()
+    rect_sources: tuple[str, ...] = ()
+    circle_sources: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        rects = np.asarray(self.rects, dtype=float).reshape(-1, 5)
+        circles = np.asarray(self.circles, dtype=float).reshape(-1, 3)
+        object.__setattr__(self, "rects", rects)
+        object.__setattr__(self, "circles", circles)
+        if not self.rect_ids:
+            object.__setattr__(self, "rect_ids", tuple(f"rect{k}" for k in range(len(rects))))
+        if not self.circle_ids:
+            object.__setattr__(self, "circle_ids", tuple(f"circle{k}" for k in range(len(circles))))
+        if not self.rect_sources:
+            object.__setattr__(self, "rect_sources", ("scenario",) * len(rects))
+        if not self.circle_sources:
+            object.__setattr__(self, "circle_sources", ("scenario",) * len(circles))
+        if len(rects) and np.any(rects[:, 3:5] <= 0):
+            raise ValueError("rects: expected positive length_m and width_m")
+        if len(circles) and np.any(circles[:, 2] <= 0):
+            raise ValueError("circles: expected positive radius_m")
