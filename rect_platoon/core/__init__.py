@@ -1,0 +1,1 @@
+"""The pure controller core: numpy only, nothing of SUMO, files or plots."""

@@ -1,0 +1,283 @@
+"""Scenario files (TOML): reading, validation, and building the core's objects.
+
+Every parameter of FORMULAS.md is settable; an unknown key, a wrong type or a bad value raises
+:class:`ScenarioError` naming the file and the field. The sections:
+
+``[scenario]`` name, duration_s, step_s, seed, record_every (steps between recorded rows).
+``[agents]`` count, length_m, width_m, comm_range_m, sensing_range_m, max_speed_mps,
+max_turn_rate_radps, initial ("paper", "circle" or "explicit"), initial_radius_m (circle),
+poses (explicit: one [x_m, y_m, heading_rad] per agent).
+``[formation]`` kind and the fields of :class:`rect_platoon.core.formations.Formation`
+(kind "antipodal": each agent's reference is the point opposite its start, through the origin).
+``[controller]`` the fields of :class:`rect_platoon.core.model.ControlParams`.
+``[[obstacles]]`` kind "rect" (x_m, y_m, heading_rad, length_m, width_m) or "circle"
+(x_m, y_m, radius_m), optional id.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .core.formations import Formation
+from .core.geometry import rect_circle_distance, rect_rect_distance
+from .core.model import Agents, ControlParams, Obstacles
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; the message names the file and the field."""
+
+
+_SCENARIO_KEYS = {"name": str, "duration_s": float, "step_s": float, "seed": int,
+                  "record_every": int}
+_AGENT_KEYS = {"count": int, "length_m": float, "width_m": float, "comm_range_m": float,
+               "sensing_range_m": float, "max_speed_mps": float, "max_turn_rate_radps": float,
+               "initial": str, "initial_radius_m": float, "poses": list}
+_OBSTACLE_KEYS = {"rect": {"kind": str, "id": str, "x_m": float, "y_m": float,
+                           "heading_rad": float, "length_m": float, "width_m": float},
+                  "circle": {"kind": str, "id": str, "x_m": float, "y_m": float,
+                             "radius_m": float}}
+_SECTIONS = ("scenario", "agents", "formation", "controller", "obstacles")
+
+
+def _field_types(cls) -> dict[str, type]:
+    out = {}
+    for f in dataclasses.fields(cls):
+        t = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+        if "tuple" in t:
+            out[f.name] = list
+        elif t.startswith("int"):
+            out[f.name] = int
+        elif t.startswith("str"):
+            out[f.name] = str
+        else:
+            out[f.name] = float
+    return out
+
+
+_FORMATION_KEYS = {k: v for k, v in _field_types(Formation).items() if k != "n"}
+_CONTROLLER_KEYS = _field_types(ControlParams)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario, ready to run."""
+
+    path: str
+    name: str
+    duration_s: float
+    step_s: float
+    seed: int
+    record_every: int
+    params: ControlParams
+    agents: Agents
+    formation: Formation
+    obstacles: Obstacles
+    initial: np.ndarray  # (n, 3) x_m, y_m, heading_rad
+    raw: dict
+
+    def with_overrides(self, seed=None, duration_s=None, step_s=None) -> "Scenario":
+        """The same scenario with command-line overrides (the random start redrawn for a seed)."""
+        raw = {k: dict(v) if isinstance(v, dict) else v for k, v in self.raw.items()}
+        sc = raw.setdefault("scenario", {})
+        if seed is not None:
+            sc["seed"] = seed
+        if duration_s is not None:
+            sc["duration_s"] = duration_s
+        if step_s is not None:
+            sc["step_s"] = step_s
+        return build(raw, self.path)
+
+
+def load(path) -> Scenario:
+    """Read and validate a scenario file."""
+    path = str(path)
+    try:
+        text = Path(path).read_text()
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such scenario file") from None
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+    return build(raw, path)
+
+
+def _check(path, section, table, keys):
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{path}: [{section}]: expected a table")
+    out = {}
+    for key, value in table.items():
+        where = f"{path}: {section}.{key}"
+        if key not in keys:
+            raise ScenarioError(f"{where}: unknown key (expected one of {', '.join(sorted(keys))})")
+        want = keys[key]
+        if want is float:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ScenarioError(f"{where}: expected a number, got {value!r}")
+            value = float(value)
+        elif want is int:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ScenarioError(f"{where}: expected an integer, got {value!r}")
+        elif not isinstance(value, want):
+            raise ScenarioError(f"{where}: expected a {want.__name__}, got {value!r}")
+        out[key] = value
+    return out
+
+
+def _paper_initial(n: int, rng) -> np.ndarray:
+    """Section V: q_i(0) = [R0 sin(2 pi (i-1)/R0 + pi), R0 cos(...), 2 pi + U(0, 1)]."""
+    i = np.arange(1, n + 1)
+    r0 = np.where(i <= 5, 10.0, 20.0)
+    ang = 2 * np.pi * (i - 1) / r0 + np.pi
+    return np.column_stack([r0 * np.sin(ang), r0 * np.cos(ang), 2 * np.pi + rng.uniform(0, 1, n)])
+
+
+def build(raw: dict, path: str = "<scenario>") -> Scenario:
+    """Validate a parsed scenario table and build the core's objects from it."""
+    for section in raw:
+        if section not in _SECTIONS:
+            raise ScenarioError(f"{path}: [{section}]: unknown section (expected one of "
+                                f"{', '.join(_SECTIONS)})")
+    sc = _check(path, "scenario", raw.get("scenario", {}), _SCENARIO_KEYS)
+    ag = _check(path, "agents", raw.get("agents", {}), _AGENT_KEYS)
+    fo = _check(path, "formation", raw.get("formation", {}), _FORMATION_KEYS)
+    co = _check(path, "controller", raw.get("controller", {}), _CONTROLLER_KEYS)
+
+    def positive(section, table, key, default=None, allow_zero=False):
+        v = table.get(key, default)
+        if v is None or not (v > 0 or (allow_zero and v == 0)) or (isinstance(v, float) and math.isnan(v)):
+            raise ScenarioError(f"{path}: {section}.{key}: expected a positive number, got {v!r}")
+        return v
+
+    duration = positive("scenario", sc, "duration_s", 30.0)
+    step = positive("scenario", sc, "step_s", 0.05)
+    record_every = positive("scenario", sc, "record_every", 1)
+    seed = sc.get("seed", 0)
+    n = positive("agents", ag, "count", 15)
+    length = positive("agents", ag, "length_m", 3.0)
+    width = positive("agents", ag, "width_m", 1.0)
+    for key in ("comm_range_m", "sensing_range_m", "max_speed_mps", "max_turn_rate_radps",
+                "initial_radius_m"):
+        if key in ag:
+            positive("agents", ag, key)
+
+    try:
+        params = ControlParams(**co)
+    except (TypeError, ValueError) as e:
+        raise ScenarioError(f"{path}: controller.{e}") from None
+
+    try:
+        agents = Agents(np.full(n, length), np.full(n, width),
+                        comm_range_m=ag.get("comm_range_m", 10.0),
+                        sensing_range_m=ag.get("sensing_range_m", 10.0),
+                        max_speed_mps=ag.get("max_speed_mps", np.inf),
+                        max_turn_rate_radps=ag.get("max_turn_rate_radps", np.inf))
+        agents.check_ranges(params)
+    except ValueError as e:
+        raise ScenarioError(f"{path}: agents.{e}") from None
+
+    rng = np.random.default_rng(seed)
+    initial_kind = ag.get("initial", "paper")
+    if initial_kind == "paper":
+        initial = _paper_initial(n, rng)
+    elif initial_kind == "circle":
+        r = ag.get("initial_radius_m", 30.0)
+        ang = 2 * np.pi * np.arange(n) / n
+        initial = np.column_stack([r * np.cos(ang), r * np.sin(ang), ang + np.pi])
+    elif initial_kind == "explicit":
+        poses = ag.get("poses")
+        try:
+            initial = np.asarray(poses, dtype=float)
+        except (TypeError, ValueError):
+            initial = None
+        if initial is None or initial.shape != (n, 3) or not np.all(np.isfinite(initial)):
+            raise ScenarioError(f"{path}: agents.poses: expected {n} rows of [x_m, y_m, "
+                                f"heading_rad], got {poses!r}")
+    else:
+        raise ScenarioError(f"{path}: agents.initial: expected 'paper', 'circle' or 'explicit', "
+                            f"got {initial_kind!r}")
+
+    kind = fo.pop("kind", "line")
+    if kind == "antipodal":
+        fo["points"] = [(-x, -y, h) for x, y, h in initial]
+        kind = "points"
+    if "points" in fo:
+        try:
+            fo["points"] = tuple(tuple(float(v) for v in row) for row in fo["points"])
+        except (TypeError, ValueError):
+            raise ScenarioError(f"{path}: formation.points: expected rows of [x_m, y_m, "
+                                "heading_rad]") from None
+    try:
+        formation = Formation(kind=kind, n=n, **fo)
+    except (TypeError, ValueError) as e:
+        raise ScenarioError(f"{path}: formation.{e}") from None
+
+    obstacles = _obstacles(path, raw.get("obstacles", []))
+    _check_initial_overlaps(path, initial, agents, obstacles)
+    return Scenario(path, sc.get("name", Path(path).stem), duration, step, seed, record_every,
+                    params, agents, formation, obstacles, initial, raw)
+
+
+def _obstacles(path, rows) -> Obstacles:
+    if not isinstance(rows, list):
+        raise ScenarioError(f"{path}: obstacles: expected an array of tables [[obstacles]]")
+    rects, circles, rect_ids, circle_ids = [], [], [], []
+    for k, row in enumerate(rows):
+        where = f"obstacles[{k}]"
+        if not isinstance(row, dict):
+            raise ScenarioError(f"{path}: {where}: expected a table")
+        kind = row.get("kind")
+        if kind not in _OBSTACLE_KEYS:
+            raise ScenarioError(f"{path}: {where}.kind: expected 'rect' or 'circle', got {kind!r}")
+        o = _check(path, where, row, _OBSTACLE_KEYS[kind])
+        need = [key for key in _OBSTACLE_KEYS[kind] if key not in ("kind", "id", "heading_rad")]
+        for key in need:
+            if key not in o:
+                raise ScenarioError(f"{path}: {where}.{key}: missing")
+        for key in ("length_m", "width_m", "radius_m"):
+            if key in o and not o[key] > 0:
+                raise ScenarioError(f"{path}: {where}.{key}: expected a positive number, "
+                                    f"got {o[key]!r}")
+        oid = o.get("id", f"{kind}{k}")
+        if kind == "rect":
+            rects.append([o["x_m"], o["y_m"], o.get("heading_rad", 0.0), o["length_m"], o["width_m"]])
+            rect_ids.append(oid)
+        else:
+            circles.append([o["x_m"], o["y_m"], o["radius_m"]])
+            circle_ids.append(oid)
+    return Obstacles(np.array(rects).reshape(-1, 5), np.array(circles).reshape(-1, 3),
+                     tuple(rect_ids), tuple(circle_ids))
+
+
+def _check_initial_overlaps(path, q, agents: Agents, obstacles: Obstacles) -> None:
+    n = agents.n
+    i, j = np.triu_indices(n, k=1)
+    if i.size:
+        d = rect_rect_distance(q[i, 0], q[i, 1], q[i, 2], agents.length_m[i], agents.width_m[i],
+                               q[j, 0], q[j, 1], q[j, 2], agents.length_m[j], agents.width_m[j]).dist
+        bad = np.flatnonzero(d <= 0)
+        if bad.size:
+            a, b = i[bad[0]], j[bad[0]]
+            raise ScenarioError(f"{path}: agents.initial: agents {a} and {b} overlap at the start "
+                                f"(gap {d[bad[0]]:.3f} m)")
+    for kind, arr, ids in (("rect", obstacles.rects, obstacles.rect_ids),
+                           ("circle", obstacles.circles, obstacles.circle_ids)):
+        for k, o in enumerate(arr):
+            if kind == "rect":
+                d = rect_rect_distance(q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m,
+                                       *o).dist
+            else:
+                d = rect_circle_distance(q[:, 0], q[:, 1], q[:, 2], agents.length_m,
+                                         agents.width_m, *o).dist
+            if np.any(d <= 0):
+                a = int(np.argmax(d <= 0))
+                raise ScenarioError(f"{path}: agents.initial: agent {a} overlaps obstacle {ids[k]} "
+                                    "at the start")
