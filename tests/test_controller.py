@@ -1,0 +1,151 @@
+"""The control law, Algorithm 1 and the guarded integrator, without SUMO."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import shapely
+from oracle import corners
+
+from rect_platoon.core.controller import FormationController
+from rect_platoon.core.formations import KINDS, Formation
+from rect_platoon.core.model import Agents, ControlParams, Obstacles
+from rect_platoon.kinematic import run
+from rect_platoon.scenario import build
+from oracle import min_gaps
+
+
+def controller(n, formation, **agent_kw):
+    agents = Agents(np.full(n, 3.0), np.full(n, 1.0), **agent_kw)
+    return FormationController(ControlParams(), agents, formation)
+
+
+def test_core_imports_without_sumo():
+    code = ("import sys; sys.modules['libsumo'] = None; sys.modules['traci'] = None; "
+            "import rect_platoon.core.controller, rect_platoon.kinematic")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_tracking_is_exact_exponential_decay():
+    # one agent, static reference 10 m away: e(t) = e0 exp(-c1 k1 t) (c1 k1 = 1)
+    f = Formation("points", 1, points=((10.0, 0.0, 0.0),))
+    c = controller(1, f)
+    q, _, _ = c.step(0.0, np.array([[0.0, 0.0, 0.0]]), 2.0, Obstacles())
+    assert q[0, 0] == pytest.approx(10.0 - 10.0 * np.exp(-2.0), rel=1e-9)
+    assert q[0, 1] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_agent_on_moving_reference_moves_with_it():
+    # on its reference at t = 0, an agent of a 5 m/s line stays on it: 5 m/s for 2 s is 10 m
+    f = Formation("line", 1, speed_mps=5.0)
+    c = controller(1, f)
+    q0, _ = f.reference(0.0)
+    q, _, _ = c.step(0.0, q0, 2.0, Obstacles())
+    assert q[0, 0] == pytest.approx(10.0, abs=1e-9)
+    assert q[0, 1] == pytest.approx(q0[0, 1], abs=1e-12)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_formation_derivative_matches_finite_differences(kind):
+    pts = tuple((3.0 * k, -2.0 * k, 0.1 * k) for k in range(7))
+    f = Formation(kind, 7, speed_mps=2.0, heading_rad=0.3, points=pts)
+    for t in (0.0, 1.3, 7.9):
+        _, qd = f.reference(t)
+        a, _ = f.reference(t + 1e-6)
+        b, _ = f.reference(t - 1e-6)
+        fd = (a - b) / 2e-6
+        assert np.allclose(fd, qd, atol=1e-5)
+
+
+def test_paper_formations_match_section_v():
+    n = 15
+    i = np.arange(1, n + 1)
+    q, _ = Formation("line", n, speed_mps=5.0).reference(2.0)
+    assert np.allclose(q[:, 1], -3 * n / 2 + 2 * i) and np.allclose(q[:, 0], 10.0)
+    q, _ = Formation("circle", n, omega_radps=0.5).reference(1.0)
+    ang = 0.5 + 2 * np.pi * i / n
+    assert np.allclose(q[:, 0], 20 * np.cos(ang)) and np.allclose(q[:, 2], np.pi / 2 + ang)
+    q, _ = Formation("multicircle", n, radius_m=15.0, radius_step_m=3.0,
+                     omega_radps=0.3).reference(1.0)
+    assert np.allclose(q[:, 1], (15 + 3 * (i - 1)) * np.sin(0.3))
+    q, _ = Formation("lattice", n).reference(0.0)
+    r0 = np.where(i <= 5, 10, 20)
+    assert np.allclose(q[:, 0], -r0 * np.sin(4 * np.pi * (i - 1) / r0 + np.pi))
+    assert np.allclose(q[:, 1], r0 * np.cos(4 * np.pi * (i - 1) / r0 + np.pi))
+
+
+def _layout():
+    # agents 0 and 1 close enough to repel and engage; agent 2 far away
+    q = np.array([[0.0, 0.0, 0.0], [0.0, 1.3, 0.0], [0.0, 40.0, 0.0]])
+    f = Formation("points", 3, points=((0.0, 5.0, 0.0), (0.0, -5.0, 0.0), (0.0, 30.0, 1.0)))
+    return q, f
+
+
+def test_agent_outside_comm_range_changes_nothing():
+    q, f = _layout()
+    c3 = controller(3, f, comm_range_m=10.0)
+    u3 = [c3.command(t, q, Obstacles()).u for t in (0.0, 0.5, 1.0, 1.6)]
+    # the same two agents without the third: identical commands
+    f2 = Formation("points", 2, points=f.points[:2])
+    c2 = controller(2, f2, comm_range_m=10.0)
+    u2 = [c2.command(t, q[:2], Obstacles()).u for t in (0.0, 0.5, 1.0, 1.6)]
+    for a, b in zip(u3, u2):
+        assert np.array_equal(a[:2], b)
+    # and the third is felt once it is inside the range
+    q_near = q.copy()
+    q_near[2] = [0.0, 2.6, 0.0]
+    near = controller(3, f, comm_range_m=10.0).command(0.0, q_near, Obstacles()).u
+    assert not np.allclose(near[1], u2[0][1])
+
+
+def test_obstacle_outside_sensing_range_changes_nothing():
+    q = np.array([[0.0, 0.0, 0.0]])
+    f = Formation("points", 1, points=((10.0, 0.0, 0.0),))
+    near = Obstacles(rects=[[3.0, 1.2, 0.0, 2.0, 0.8]])
+    far = Obstacles(rects=[[3.0, 1.2, 0.0, 2.0, 0.8], [0.0, 14.0, 0.0, 2.0, 2.0]],
+                    circles=[[-13.0, 0.0, 1.0]])
+    for t in (0.0, 0.7):
+        a = controller(1, f, sensing_range_m=10.0).command(t, q, near).u
+        b = controller(1, f, sensing_range_m=10.0).command(t, q, far).u
+        assert np.array_equal(a, b)
+    # an obstacle inside the range does change the command
+    close = Obstacles(rects=[[3.0, 1.2, 0.0, 2.0, 0.8], [0.0, 1.0, 0.0, 2.0, 0.4]])
+    assert not np.array_equal(controller(1, f).command(0.0, q, close).u,
+                              controller(1, f).command(0.0, q, near).u)
+
+
+@pytest.mark.parametrize("step_s", [0.01, 0.05, 0.2, 0.5, 1.0])
+def test_guard_keeps_rectangles_apart_at_any_step(step_s):
+    # two agents driven straight at each other; without the guard one long step overshoots
+    f = Formation("points", 2, points=((10.0, 0.0, 0.0), (-10.0, 0.0, 0.0)))
+    c = controller(2, f)
+    q = np.array([[-3.0, 0.0, 0.0], [3.0, 0.0, np.pi]])
+    t = 0.0
+    while t < 20.0:
+        q, _, _ = c.step(t, q, step_s, Obstacles())
+        t += step_s
+        a, b = shapely.polygons(corners(q[:, 0], q[:, 1], q[:, 2], 3.0, 1.0))
+        assert not a.intersects(b) and a.distance(b) > 0
+
+
+def _liveness(n, step_s, duration_s, tmp_path):
+    raw = {"scenario": {"duration_s": duration_s, "step_s": step_s},
+           "agents": {"count": n, "initial": "circle",
+                      "initial_radius_m": 10.0 if n == 2 else 30.0},
+           "formation": {"kind": "antipodal"}}
+    result = run(build(raw, f"antipodal{n}"), tmp_path / f"live{n}")
+    aa, _ = min_gaps(tmp_path / f"live{n}")
+    return result.summary, aa
+
+
+@pytest.mark.parametrize("n", [2, 8, 15])
+@pytest.mark.parametrize("step_s", [0.05, 0.5])
+def test_antipodal_swaps_arrive_without_collision(n, step_s, tmp_path):
+    # 2: exactly head-on; 8 and 15 on a 30 m circle, each to the opposite point
+    summary, oracle_gap = _liveness(n, step_s, 90.0, tmp_path)
+    assert oracle_gap > 0
+    assert summary["formation_time_s"] is not None, "deadlock: not every agent arrived"
+    assert summary["final_max_position_error_m"] < 0.05
