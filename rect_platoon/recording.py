@@ -54,19 +54,23 @@ class Recorder:
     def record(self, t, q, length, width, q_ref, q_form, mode, agent_gap, obstacle_gap,
                obstacles) -> None:
         tt = _num(t)
+        # one writerows call per file and step: an interrupt lands between steps, not mid-step
+        rows = []
         for k, aid in enumerate(self.agent_ids):
-            self._traj.writerow((
+            rows.append((
                 tt, aid, _num(q[k, 0]), _num(q[k, 1]), _num(q[k, 2]), _num(length[k]),
                 _num(width[k]), _num(q_ref[k, 0]), _num(q_ref[k, 1]), _num(q_ref[k, 2]),
                 _num(q_form[k, 0]), _num(q_form[k, 1]), _num(q_form[k, 2]), mode[k],
                 _num(agent_gap[k]), _num(obstacle_gap[k]),
             ))
-        for r, oid, src in zip(obstacles.rects, obstacles.rect_ids, obstacles.rect_sources):
-            self._obs.writerow((tt, oid, "rect", _num(r[0]), _num(r[1]), _num(r[2]), _num(r[3]),
-                                _num(r[4]), "", src))
-        for c, oid, src in zip(obstacles.circles, obstacles.circle_ids, obstacles.circle_sources):
-            self._obs.writerow((tt, oid, "circle", _num(c[0]), _num(c[1]), "", "", "",
-                                _num(c[2]), src))
+        obs = [(tt, oid, "rect", _num(r[0]), _num(r[1]), _num(r[2]), _num(r[3]), _num(r[4]), "",
+                src) for r, oid, src in zip(obstacles.rects, obstacles.rect_ids,
+                                            obstacles.rect_sources)]
+        obs += [(tt, oid, "circle", _num(c[0]), _num(c[1]), "", "", "", _num(c[2]), src)
+                for c, oid, src in zip(obstacles.circles, obstacles.circle_ids,
+                                       obstacles.circle_sources)]
+        self._traj.writerows(rows)
+        self._obs.writerows(obs)
         self._traj_f.flush()
         self._obs_f.flush()
 

@@ -1,0 +1,88 @@
+"""The command line: a real run, bad input (one line, exit 2, no traceback), interruption."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from rect_platoon.recording import OBSTACLE_COLUMNS, TRAJECTORY_COLUMNS
+
+ROOT = Path(__file__).resolve().parents[1]
+LINE = ROOT / "scenarios" / "paper_line_obstacles.toml"
+
+
+def cli(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "rect_platoon", *map(str, args)],
+                          capture_output=True, text=True, cwd=ROOT, **kw)
+
+
+def test_run_writes_the_schema(tmp_path):
+    r = cli("run", LINE, "--out", tmp_path, "--duration", "2", "--step", "0.1", "--seed", "3")
+    assert r.returncode == 0, r.stderr
+    tr = pd.read_csv(tmp_path / "trajectories.csv")
+    ob = pd.read_csv(tmp_path / "obstacles.csv")
+    assert tuple(tr.columns) == TRAJECTORY_COLUMNS and tuple(ob.columns) == OBSTACLE_COLUMNS
+    assert len(tr) == 15 * 21 and tr.time_s.max() == pytest.approx(2.0)
+    assert len(ob) == 5 * 21 and set(ob.kind) == {"rect", "circle"}
+    assert set(tr["mode"]) <= {"tracking", "escaping", "yielding"}
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["steps"] == 20 and s["seed"] == 3 and not s["interrupted"]
+
+
+def _bad(tmp_path, text):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    return p, cli("run", p, "--out", tmp_path / "out")
+
+
+@pytest.mark.parametrize("text, field", [
+    ("[agents]\ncount = 3\ncolour = 'red'\n", "agents.colour"),
+    ("[controller]\nc1 = 'big'\n", "controller.c1"),
+    ("[agents]\nlength_m = -3.0\n", "agents.length_m"),
+    ("[agents]\ncount = 2\ninitial = 'explicit'\nposes = [[0, 0, 0], [1, 0, 0]]\n",
+     "agents.initial"),
+    ("[[obstacles]]\nkind = 'rect'\nx_m = 0\ny_m = 0\nlength_m = 2\nwidth_m = 0\n",
+     "obstacles[0].width_m"),
+    ("[scenario]\nstep_s = 0\n", "scenario.step_s"),
+    ("[formation]\nkind = 'blob'\n", "formation.kind"),
+    ("[scenery]\nx = 1\n", "[scenery]"),
+    ("[agents\n", "not valid TOML"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, text, field):
+    p, r = _bad(tmp_path, text)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr
+    assert str(p) in lines[0] and field in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_missing_file(tmp_path):
+    r = cli("run", tmp_path / "nope.toml")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "nope.toml" in r.stderr and "no such scenario file" in r.stderr
+
+
+def test_interrupt_keeps_what_was_recorded(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "rect_platoon", "run", str(LINE), "--out",
+                             str(tmp_path), "--duration", "400"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    csv = tmp_path / "trajectories.csv"
+    deadline = time.time() + 60
+    while time.time() < deadline and (not csv.exists() or csv.stat().st_size < 20000):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["interrupted"] and 0 < s["end_time_s"] < 400
+    tr = pd.read_csv(csv)
+    assert len(tr) >= 15 and len(tr) % 15 == 0  # whole steps only

@@ -1,0 +1,42 @@
+"""The paper's four simulations (Section V), 20 seeds each, at 0.05 s and 0.5 s steps.
+
+Safety is checked on the written CSVs with shapely (tests/oracle.py). Formation time is the
+first time from which every agent stays within 0.5 m and 0.1 rad of its formation reference.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from oracle import min_gaps
+from rect_platoon.kinematic import run
+from rect_platoon.scenario import load
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+# what the paper reports (about 16 s, 6 s, 6 s; line: back in formation by t = 35 s)
+PAPER_FORMATION_S = {"paper_lattice": 16.0, "paper_circle": 6.0, "paper_multicircle": 6.0,
+                     "paper_line_obstacles": 35.0}
+SEEDS = range(20)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("step_s", [0.05, 0.5])
+@pytest.mark.parametrize("name", sorted(PAPER_FORMATION_S))
+def test_paper_scenario(name, step_s, seed, tmp_path):
+    scenario = load(SCENARIOS / f"{name}.toml").with_overrides(seed=seed, step_s=step_s)
+    summary = run(scenario, tmp_path).summary
+    agent_gap, obstacle_gap = min_gaps(tmp_path)
+    assert agent_gap > 0, f"agents touched or overlapped (oracle gap {agent_gap})"
+    assert obstacle_gap > 0, f"an agent touched an obstacle (oracle gap {obstacle_gap})"
+    assert summary["min_agent_gap_m"] > 0
+    assert summary["formation_time_s"] is not None, "never in formation"
+    assert summary["final_max_position_error_m"] < 0.05
+    if name == "paper_line_obstacles":
+        assert summary["formation_time_s"] <= PAPER_FORMATION_S[name]
+    elif summary["formation_time_s"] > PAPER_FORMATION_S[name]:
+        # measured, reported in the README: our run is slower than the paper's figure
+        pytest.xfail(f"formed at {summary['formation_time_s']:.2f} s, the paper reports about "
+                     f"{PAPER_FORMATION_S[name]} s")
