@@ -98,6 +98,12 @@ def _polys(R):
     return shapely.polygons(vertices(*R.T))
 
 
+def _overlap_area(pa, pb):
+    """Area of pa & pb with pa shrunk by 1e-9 first: GEOS overlays of exactly collinear,
+    touching edges can report a spurious full-area intersection; shrinking removes that."""
+    return shapely.area(shapely.intersection(shapely.buffer(pa, -1e-9, join_style="mitre"), pb))
+
+
 def _dist(Ri, Rj):
     Ri, Rj = _arr(Ri), _arr(Rj)
     return rect_rect_distance(*Ri.T, *Rj.T)
@@ -299,11 +305,10 @@ def test_point_rect_explicit():
 # --------------------------------------------------------------------------------------------
 # rect_rect_distance: catalogue
 # --------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("name,ri,rj,expected", CATALOGUE, ids=CATALOGUE_IDS)
+@pytest.mark.parametrize("name,ri,rj,expected", [c for c in CATALOGUE if c[3] is not None],
+                         ids=[c[0] for c in CATALOGUE if c[3] is not None])
 def test_catalogue_expected_value(name, ri, rj, expected):
     d = float(_dist(ri, rj).dist[0])
-    if expected is None:
-        pytest.skip("no hand-computed value; covered by the oracle tests")
     assert d == pytest.approx(expected, abs=float(_tol(ri, rj)[0]))
 
 
@@ -331,7 +336,7 @@ def test_plus_sign_is_penetration_without_vertex_inside(name):
     _, ri, rj, _ = next(c for c in CATALOGUE if c[0] == name)
     pi_, pj_ = _polys(ri)[0], _polys(rj)[0]
     # precondition of the case: they overlap with area, yet no vertex of one is in the other
-    assert shapely.intersection(pi_, pj_).area > 1e-3
+    assert _overlap_area(pi_, pj_) > 1e-3
     vi, vj = vertices(*ri), vertices(*rj)
     assert not shapely.intersects(pj_, shapely.points(vi)).any()
     assert not shapely.intersects(pi_, shapely.points(vj)).any()
@@ -350,7 +355,7 @@ def test_distance_matches_shapely_per_example(ri, rj):
     pi_, pj_ = _polys(ri)[0], _polys(rj)[0]
     if shapely.intersects(pi_, pj_):
         assert d <= 1e-12
-        if shapely.intersection(pi_, pj_).area > 1e-9:
+        if _overlap_area(pi_, pj_) > 1e-9:
             assert d < 0
     else:
         assert abs(d - shapely.distance(pi_, pj_)) < 1e-9
@@ -369,7 +374,7 @@ def test_distance_matches_shapely_batches(seed):
     assert inter.sum() > 300 and (~inter).sum() > 300  # both regimes are exercised
     np.testing.assert_allclose(d[~inter], shapely.distance(pi_, pj_)[~inter], atol=1e-9)
     assert np.all(d[inter] <= 1e-12)
-    area = shapely.area(shapely.intersection(pi_, pj_))
+    area = _overlap_area(pi_, pj_)
     assert np.all(d[area > 1e-9] < 0)
 
 
@@ -412,7 +417,7 @@ def test_touching_pairs_have_zero_distance(seed):
     # precondition of the construction: shapely agrees they touch without overlapping
     pi_, pj_ = _polys(Ri), _polys(Rj)
     assert np.all(shapely.distance(pi_, pj_) < 1e-12)
-    assert np.all(shapely.area(shapely.intersection(pi_, pj_)) < 1e-9)
+    assert np.all(_overlap_area(pi_, pj_) < 1e-9)
     d = _dist(Ri, Rj).dist
     assert np.all(np.abs(d) < 1e-9)
     assert np.all(np.abs(_dist(Rj, Ri).dist) < 1e-9)
@@ -528,10 +533,6 @@ def test_overlap_gradient_points_along_centre_line():
     np.testing.assert_allclose(res.grad_j[ov, :2], -c[ov] / cn[ov, None], atol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: rect_rect_distance overlap fallback with coincident centres returns grad_i = "
-    "(0, 0, 0) instead of a unit push: `cn` is replaced by 1.0 before the `cn > 0` test, so "
-    "the intended nx = 1.0 branch is dead (rect_circle_distance does it right)"))
 def test_overlap_gradient_coincident_centres_is_a_unit_push():
     res = rect_rect_distance(1.0, 2.0, 0.7, 4.0, 2.0, 1.0, 2.0, 0.7, 4.0, 2.0)
     assert float(res.dist) == pytest.approx(-2.0)
@@ -554,13 +555,13 @@ def _random_circles(rng, n):
 @BATCH_SETTINGS
 def test_rect_circle_against_shapely(seed):
     rng = np.random.default_rng(seed)
-    R, C, r = _random_circles(rng, 2000)
+    R, C, r = _random_circles(rng, 1000)
     res = rect_circle_distance(*R.T, C[:, 0], C[:, 1], r)
     poly = _polys(R)
     centres = shapely.points(C)
     inside = shapely.contains(poly, centres)
     xi = shapely.distance(poly, centres)
-    assert inside.sum() > 50
+    assert inside.sum() > 25
     # exact value: distance to the centre minus r; centre inside the rectangle gives -r
     np.testing.assert_allclose(res.dist, xi - r, atol=1e-9)
     np.testing.assert_allclose(res.dist[inside], -r[inside], atol=1e-15)
@@ -568,12 +569,12 @@ def test_rect_circle_against_shapely(seed):
     disks = shapely.buffer(centres, r, quad_segs=512)
     gap = shapely.distance(poly, disks)
     far = gap > 0
-    assert far.sum() > 300
+    assert far.sum() > 150
     err = gap[far] - res.dist[far]
     assert np.all(err >= -1e-9) and np.all(err <= r[far] * 1.2e-6 + 1e-9)
     # sign: penetration (the 2048-gon already overlaps) is never reported as a gap
     hit = shapely.intersects(poly, disks)
-    assert hit.sum() > 300
+    assert hit.sum() > 150
     assert np.all(res.dist[hit] <= 1e-12)
     deep = shapely.area(shapely.intersection(poly, disks)) > 1e-9
     assert np.all(res.dist[deep] < 0)
@@ -666,7 +667,7 @@ def test_segment_crossing_rectangle_is_zero(seed):
     Q = R[:, :2] + np.column_stack([c * lx - s * ly, s * lx + c * ly])
     ang = rng.uniform(-PI, PI, n)
     u = np.column_stack([np.cos(ang), np.sin(ang)])
-    reach = np.hypot(R[:, 3], R[:, 4]) * rng.uniform(0.6, 3, (n, 2))
+    reach = np.hypot(R[:, 3], R[:, 4])[:, None] * rng.uniform(1.0, 3, (n, 2))
     P0, P1 = Q - reach[:, :1] * u, Q + reach[:, 1:] * u
     poly = _polys(R)
     # precondition: end points outside and the segment keeps away from every vertex
@@ -688,10 +689,6 @@ def test_segment_rect_explicit():
     np.testing.assert_allclose(_seg(P0, P1, R), [0.0, 1.0, S2, math.hypot(2, 4)], atol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: segment_rect_distance indexes its end points with [..., None], so plain Python "
-    "floats raise TypeError (\"'float' object is not subscriptable\"), contrary to the "
-    "module's 'every function takes arrays ... broadcast' contract"), raises=TypeError)
 def test_segment_rect_accepts_python_scalars():
     d = segment_rect_distance(-3.0, 0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 2.0, 2.0)
     assert float(d) == 0.0

@@ -47,6 +47,7 @@ from .geometry import (
 AGENT, RECT, CIRCLE = "agent", "rect", "circle"
 TRACKING, ESCAPING, YIELDING = "tracking", "escaping", "yielding"
 _OCTAGON_STRETCH = 1.0 / np.cos(np.pi / 8)
+LOS_MARGIN_M = 0.1  # clearance beyond the half-diagonal for a vertex to count as in sight
 
 
 @dataclass
@@ -186,17 +187,37 @@ class Avoidance:
             # line 26: escape point reached -> t_e := now, next vertex, new frame.
             # Choice: an escape point the agent has stopped getting closer to (another agent
             # or a corner holds it off) counts as reached, so the walk goes on.
+            # Choice: so is one from which the next vertex is in plain sight (the straight way
+            # to it keeps the agent's half-diagonal off o): the walk cuts the corner instead of
+            # stopping on it, a taut string round o.
             dist = float(np.hypot(*(q[i, :2] - self.target[i])))
-            if dist < self.params.eps_m or self._stalled(i, t, dist, key, e.waypoint):
-                goal_inside = self._point_distance(self.goal[i], key, shape) <= self.alpha[i]
-                if not goal_inside:  # a static goal inside an obstacle: hold, don't circle
-                    m = len(self._waypoints(i, e, shape))
-                    e.waypoint = (e.waypoint + (1 if e.sigma < 0 else -1)) % m
+            if (dist < self.params.eps_m or self._stalled(i, t, dist, key, e.waypoint)
+                    or self._next_in_sight(i, q, e, key, shape)):
+                wp = self._waypoints(i, e, shape)
+                nxt = (e.waypoint + (1 if e.sigma < 0 else -1)) % len(wp)
+                goal = self.goal[i]
+                # Choice: the walk goes on only while the next vertex is nearer the goal, so it
+                # never wraps round to the far side; past the best vertex the engagement ends
+                # and the agent tracks its formation point again (re-engaging if still blocked).
+                if np.hypot(*(wp[nxt] - goal)) < np.hypot(*(wp[e.waypoint] - goal)):
+                    e.waypoint = nxt
+                else:
+                    del eng[key]
                 self.frame_origin[i] = q[i, :2]
                 self.frozen_heading[i] = formation_heading[i]
-                self._choose_target(i, q, qf, agents, obstacles)
+                if eng:
+                    self._choose_target(i, q, qf, agents, obstacles)
+                else:
+                    self.target[i] = np.nan
+                    self._target_key[i] = None
 
         return self._priorities()
+
+    def _next_in_sight(self, i, q, e, key, shape) -> bool:
+        wp = self._waypoints(i, e, shape)
+        nxt = wp[(e.waypoint + (1 if e.sigma < 0 else -1)) % len(wp)]
+        clear = self._corridor_distance(q[i, :2], nxt, key, shape)
+        return clear > self.half_diag[i] + LOS_MARGIN_M
 
     def _stalled(self, i, t, dist, key, waypoint) -> bool:
         """True once agent i has not come closer to the same reference for stall_time_s."""

@@ -150,9 +150,10 @@ def rect_rect_distance(xi, yi, phii, bi, ai, xj, yj, phij, bj, aj) -> PairDistan
         dist = np.where(overlap, sep, dist)
         cx, cy = xi - xj, yi - yj
         cn = np.hypot(cx, cy)
-        cn = np.where(cn > 0, cn, 1.0)
-        nx = np.where(overlap, np.where(cn > 0, cx / cn, 1.0), nx)
-        ny = np.where(overlap, cy / cn, ny)
+        safe = np.where(cn > 0, cn, 1.0)
+        # coincident centres: any unit push will do; +x
+        nx = np.where(overlap, np.where(cn > 0, cx / safe, 1.0), nx)
+        ny = np.where(overlap, cy / safe, ny)
         wix, wiy = np.where(overlap, xi, wix), np.where(overlap, yi, wiy)
         wjx, wjy = np.where(overlap, xj, wjx), np.where(overlap, yj, wjy)
 
@@ -195,6 +196,8 @@ def segment_rect_distance(p0x, p0y, p1x, p1y, x, y, phi, length, width):
     point against the rectangle, or a rectangle corner against the segment, or zero when the
     segment crosses an edge.
     """
+    p0x, p0y, p1x, p1y, x, y, phi, length, width = np.broadcast_arrays(
+        *(np.asarray(v, dtype=float) for v in (p0x, p0y, p1x, p1y, x, y, phi, length, width)))
     d0 = point_rect(p0x, p0y, x, y, phi, length, width).dist
     d1 = point_rect(p1x, p1y, x, y, phi, length, width).dist
     best = np.minimum(d0, d1)

@@ -32,7 +32,11 @@ def smooth_step(x, a: float, b: float, p: int = 2):
     """
     coef, norm = _step_coefficients(p)
     u = np.clip((np.asarray(x, dtype=float) - a) / (b - a), 0.0, 1.0)
-    return np.polynomial.polynomial.polyval(u, coef) / norm
+    # h(u) = 1 - h(1 - u): evaluate the polynomial on the half near 0, where it is accurate,
+    # so h stays within [0, 1] and increasing up to b
+    lo = np.minimum(u, 1.0 - u)
+    h_lo = np.polynomial.polynomial.polyval(lo, coef) / norm
+    return np.where(u <= 0.5, h_lo, 1.0 - h_lo)
 
 
 def smooth_step_derivative(x, a: float, b: float, p: int = 2):
