@@ -149,3 +149,21 @@ def test_antipodal_swaps_arrive_without_collision(n, step_s, tmp_path):
     assert oracle_gap > 0
     assert summary["formation_time_s"] is not None, "deadlock: not every agent arrived"
     assert summary["final_max_position_error_m"] < 0.05
+
+
+def test_speed_and_turn_rate_limits_hold_over_every_step():
+    f = Formation("points", 2, points=((30.0, 0.0, 3.0), (-30.0, 5.0, -3.0)))
+    agents = Agents(np.full(2, 3.0), np.full(2, 1.0), max_speed_mps=[1.5, 4.0],
+                    max_turn_rate_radps=[0.2, 0.5])
+    c = FormationController(ControlParams(), agents, f)
+    q = np.array([[0.0, 0.0, 0.0], [0.0, 6.0, 0.0]])
+    t, dt = 0.0, 0.5
+    for _ in range(20):
+        q2, _, _ = c.step(t, q, dt, Obstacles())
+        speed = np.hypot(*(q2[:, :2] - q[:, :2]).T) / dt
+        turn = np.abs(q2[:, 2] - q[:, 2]) / dt
+        assert np.all(speed <= agents.max_speed_mps + 1e-9)
+        assert np.all(turn <= agents.max_turn_rate_radps + 1e-9)
+        q, t = q2, t + dt
+    # and the limits bind: the first agent moved at its limit while far from its goal
+    assert speed[0] == pytest.approx(1.5)

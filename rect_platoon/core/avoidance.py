@@ -39,6 +39,7 @@ import numpy as np
 from .potentials import wrap_angle
 from .geometry import (
     point_rect,
+    sweep_separation,
     segment_point_distance,
     segment_rect_distance,
     vertices,
@@ -60,6 +61,7 @@ class Engagement:
     sigma: int
     waypoint: int
     octagon_angle_rad: float = 0.0
+    room: np.ndarray | None = None  # "make room": the one point to back off to
 
 
 def escape_frame_angle(origin, goal) -> float:
@@ -77,11 +79,13 @@ def to_frame(points, origin, phi_e):
 class Avoidance:
     """The bookkeeping of Algorithm 1 for all agents; touches only engaged pairs."""
 
-    def __init__(self, n: int, params, half_diag_m: np.ndarray):
+    def __init__(self, n: int, params, half_diag_m: np.ndarray, length_m, width_m):
         self.n = n
         self.params = params
         self.alpha = half_diag_m + params.eta_m  # [66]
         self.half_diag = half_diag_m
+        self.length = np.asarray(length_m, dtype=float)
+        self.width = np.asarray(width_m, dtype=float)
         self.engaged: list[dict[tuple[str, int], Engagement]] = [dict() for _ in range(n)]
         self.frame_origin = np.zeros((n, 2))
         self.frozen_heading = np.zeros(n)
@@ -116,6 +120,8 @@ class Avoidance:
 
     def _waypoints(self, i, eng, shape):
         """The escape polygon of ``eng`` for agent i, clockwise, shape (m, 2)."""
+        if eng.room is not None:
+            return eng.room[None, :]
         if eng.kind == CIRCLE:
             r_e = shape[2] + self.alpha[i]  # [71]: r_obj + sqrt(a^2 + b^2)/2 + eta
             ang = eng.octagon_angle_rad - np.arange(8) * np.pi / 4
@@ -148,21 +154,23 @@ class Avoidance:
         for i in range(self.n):
             if not self.engaged[i]:
                 dist = float(np.hypot(*(q[i, :2] - qf[i, :2])) + r[i] * abs(wrap_angle(q[i, 2] - qf[i, 2])))
-                stuck[i] = dist > self.params.eps_m and self._stalled(i, t, dist, None, 0)
+                stuck[i] = (dist > self.params.stuck_distance_m
+                            and self._stalled(i, t, dist, None, 0))
         self._yield_until[self._yield_until < t] = -np.inf
         # lines 3-8, with the "in the way" test, and sides (18-21)
         for i, key in [(i, (AGENT, j)) for i, j in close_pairs] + [
             (i, (kind, k)) for i, kind, k in close_obstacles
         ]:
-            if key in self.engaged[i] or (key[0] == AGENT and not stuck[i]):
+            if key in self.engaged[i] or (key[0] == AGENT and not stuck[i]
+                                          and self.params.agent_engagement == "stuck"):
                 continue
             shape = self._shape(key, q, agents, obstacles)
             if self._blocks(i, key, shape, q, qf, for_engaging=True):
                 self._engage(i, key, shape, t, q, qf, formation_heading)
-            elif key[0] == AGENT and i < key[1]:
-                # stuck beside a lower-priority neighbour that is not in the way (two agents
-                # turning into each other): it yields for a while, and is nudged aside
-                self._yield_until[key[1]] = t + self.params.stall_time_s
+            elif key[0] == AGENT:
+                # stuck beside a neighbour that is not in the way: the two are turning into
+                # each other. Back off from it far enough to turn freely, then carry on.
+                self._make_room(i, key, shape, t, q, formation_heading)
 
         for i in range(self.n):
             eng = self.engaged[i]
@@ -171,7 +179,8 @@ class Avoidance:
             # line 31: release what no longer stands in the way
             for key in list(eng):
                 shape = self._shape(key, q, agents, obstacles)
-                if not self._blocks(i, key, shape, q, qf, for_engaging=False):
+                if eng[key].room is None and not self._blocks(i, key, shape, q, qf,
+                                                              for_engaging=False):
                     del eng[key]
             if not eng:
                 self.target[i] = np.nan
@@ -214,6 +223,8 @@ class Avoidance:
         return self._priorities()
 
     def _next_in_sight(self, i, q, e, key, shape) -> bool:
+        if e.room is not None:
+            return False
         wp = self._waypoints(i, e, shape)
         nxt = wp[(e.waypoint + (1 if e.sigma < 0 else -1)) % len(wp)]
         clear = self._corridor_distance(q[i, :2], nxt, key, shape)
@@ -232,15 +243,22 @@ class Avoidance:
         return False
 
     def _blocks(self, i, key, shape, q, qf, for_engaging):
-        """Does object ``key`` stand in agent i's way to its formation point?"""
-        alpha = self.alpha[i]
+        """Does object ``key`` stand in agent i's way to its goal?
+
+        Choice for the paper's d(O_i O_if, O_j) > mu~ (line 31): the agent's own rectangle,
+        swept straight to the goal, would touch o (to engage), or come within eta of it (to
+        stay engaged: hysteresis). A circle counts as its bounding square here.
+        """
         if key[0] == AGENT:
-            # Choice: a neighbour sitting on i's formation point is never gone round.
-            if self._point_distance(self.goal[i], key, shape) <= alpha:
+            # Choice: a neighbour sitting on i's goal is never gone round; it has to move.
+            if self._point_distance(self.goal[i], key, shape) <= self.alpha[i]:
                 return False
-        # hysteresis: engage when the agent's own sweep touches o, release once it clears by eta
-        width = self.half_diag[i] if for_engaging else alpha
-        return self._corridor_distance(q[i, :2], self.goal[i], key, shape) <= width
+        if key[0] == CIRCLE:
+            shape = (shape[0], shape[1], 0.0, 2 * shape[2], 2 * shape[2])
+        d = self.goal[i] - q[i, :2]
+        sep = sweep_separation(q[i, 0], q[i, 1], q[i, 2], self.length[i], self.width[i],
+                               d[0], d[1], *shape)
+        return sep <= (0.0 if for_engaging else self.params.eta_m)
 
     def _engage(self, i, key, shape, t, q, qf, formation_heading):
         """Record t_io (line 5), rebuild the frame at p_i(t_e), t_e = t_io, pick a side."""
@@ -262,6 +280,20 @@ class Avoidance:
             eng = Engagement(key[0], key[1], t, sigma, 0)
             eng.waypoint = self._first_vertex(i, eng, shape, origin, phi_e)
         self.engaged[i][key] = eng
+
+    def _make_room(self, i, key, shape, t, q, formation_heading):
+        """Choice: the escape point of a turning conflict (the paper has none): straight away
+        from the neighbour until its rectangle is eta beyond the agent's half-diagonal."""
+        pr = point_rect(q[i, 0], q[i, 1], *shape)
+        n = np.array([float(pr.nx), float(pr.ny)])
+        if not n.any():  # centre on the other's outline: away from its centre
+            n = q[i, :2] - np.asarray(shape[:2], dtype=float)
+            n = n / max(np.hypot(*n), 1e-12)
+        shift = max(0.0, self.alpha[i] - float(pr.dist))
+        self.frame_origin[i] = q[i, :2].copy()
+        self.frozen_heading[i] = formation_heading[i]
+        self.engaged[i][key] = Engagement(key[0], key[1], t, 0, 0,
+                                          room=q[i, :2] + shift * n)
 
     def _first_vertex(self, i, eng, shape, origin, phi_e) -> int:
         """Line 40 for a new engagement, made safe to drive to in a straight line."""
@@ -307,8 +339,8 @@ class Avoidance:
         partners: list[set[int]] = [set() for _ in range(n)]  # sum_j I_ij of line 35
         escaped_by_higher = np.zeros(n, dtype=bool)
         for i in range(n):
-            for kind, j in self.engaged[i]:
-                if kind != AGENT:
+            for (kind, j), e in self.engaged[i].items():
+                if kind != AGENT or e.room is not None:
                     continue
                 partners[i].add(j)
                 partners[j].add(i)

@@ -64,7 +64,8 @@ class FormationController:
         self.params = params
         self.agents = agents
         self.formation = formation
-        self.avoidance = Avoidance(agents.n, params, agents.half_diagonal_m)
+        self.avoidance = Avoidance(agents.n, params, agents.half_diagonal_m, agents.length_m,
+                                   agents.width_m)
         i, j = np.triu_indices(agents.n, k=1)
         self._pairs = (i, j)
 
@@ -190,7 +191,7 @@ class FormationController:
     def _displacement(self, t, h, q, cmd: Command, gain):
         """Exact goal term plus Euler repulsion over one sub-step, zero where rho = 0."""
         ref_now = cmd.q_ref
-        ref_next = ref_now.copy()
+        ref_next = ref_now.copy()  # escape points stand still
         if cmd.tracking.any():
             q_next, _ = self.formation.reference(t + h)
             ref_next[cmd.tracking] = q_next[cmd.tracking]

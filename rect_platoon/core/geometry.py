@@ -238,3 +238,30 @@ def segment_point_distance(p0x, p0y, p1x, p1y, qx, qy):
     ss = sx * sx + sy * sy
     t = np.clip(((qx - p0x) * sx + (qy - p0y) * sy) / np.where(ss > 0, ss, 1.0), 0.0, 1.0)
     return np.hypot(p0x + t * sx - qx, p0y + t * sy - qy)
+
+
+def sweep_separation(x, y, phi, length, width, dx, dy, ox, oy, ophi, olength, owidth):
+    """Separation of a rectangle swept along (dx, dy) from another rectangle.
+
+    The swept shape is the convex hull of the rectangle at its start and at its end; its edge
+    normals are the rectangle's two axes and the normal of the sweep, so a separating-axis
+    test over those and the other rectangle's two axes is exact for overlap: positive means
+    the sweep misses the other rectangle (and is then a lower bound of the gap), zero or
+    negative means the rectangle would touch it on the way. Scalars only.
+    """
+    c, s = np.cos(phi), np.sin(phi)
+    oc, os_ = np.cos(ophi), np.sin(ophi)
+    axes = [(c, s), (-s, c), (oc, os_), (-os_, oc)]
+    norm = np.hypot(dx, dy)
+    if norm > 0:
+        axes.append((-dy / norm, dx / norm))
+    best = -np.inf
+    for ax, ay in axes:
+        centre = x * ax + y * ay
+        shift = dx * ax + dy * ay
+        h = _half_extent(length, width, c, s, ax, ay)
+        lo, hi = min(centre, centre + shift) - h, max(centre, centre + shift) + h
+        oc_ = ox * ax + oy * ay
+        oh = _half_extent(olength, owidth, oc, os_, ax, ay)
+        best = max(best, oc_ - oh - hi, lo - (oc_ + oh))
+    return float(best)

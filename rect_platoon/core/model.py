@@ -26,6 +26,12 @@ class ControlParams:
     ``a_obstacle``, ``b_obstacle``. ``smooth_order`` is p of the smooth step h.
     Algorithm 1: safety distances ``mu_m`` (agents) and ``mu_obstacle_m``, ``eps_m`` (escape
     point reached), ``eta_m`` (margin of alpha_i [66] and r_e [71]).
+    ``yield_rule``: "strict" (a lower-priority agent yields whenever a higher one goes round
+    it) or "paper" (not while it is engaged with two or more agents, line 35).
+    ``agent_engagement``: "stuck" (agents engage each other only once a tracking agent has
+    stalled for ``stall_time_s``) or "distance" (the paper: whenever the gap is below mu_m and
+    the other stands in the way). ``lookahead_s``: how far ahead along the formation's motion
+    the goal of the escape frame and corridor lies (capped at alpha_i).
     Integrator: a sub-step may use at most ``guard_fraction`` of a clearance; sub-steps are at
     most ``max_substep_s`` and at least ``min_substep_s`` long (below that the guard scales the
     motion down instead of shortening the step).
@@ -47,7 +53,9 @@ class ControlParams:
     eps_m: float = 0.2
     eta_m: float = 0.6
     yield_rule: str = "strict"
+    agent_engagement: str = "stuck"
     stall_time_s: float = 1.0
+    stuck_distance_m: float = 0.5
     lookahead_s: float = 1.0
     guard_fraction: float = 0.5
     max_substep_s: float = 0.05
@@ -56,7 +64,7 @@ class ControlParams:
     def __post_init__(self):
         for name in ("c1", "k1", "c2", "k2", "k_agent", "k_obstacle", "b_agent", "b_obstacle",
                      "mu_m", "mu_obstacle_m", "eps_m", "eta_m", "max_substep_s",
-                     "min_substep_s"):
+                     "min_substep_s", "stall_time_s", "lookahead_s", "stuck_distance_m"):
             _positive(name, getattr(self, name))
         for name in ("a_agent", "a_obstacle"):
             _positive(name, getattr(self, name), strict=False)
@@ -68,6 +76,9 @@ class ControlParams:
             raise ValueError(f"smooth_order: expected an integer >= 1, got {self.smooth_order}")
         if self.yield_rule not in ("strict", "paper"):
             raise ValueError(f"yield_rule: expected 'strict' or 'paper', got {self.yield_rule!r}")
+        if self.agent_engagement not in ("stuck", "distance"):
+            raise ValueError("agent_engagement: expected 'stuck' or 'distance', got "
+                             f"{self.agent_engagement!r}")
         if not 0 < self.guard_fraction < 1:
             raise ValueError(f"guard_fraction: expected a number in (0, 1), got {self.guard_fraction}")
         if self.min_substep_s > self.max_substep_s:
