@@ -1,20 +1,25 @@
 """Algorithm 1 of the paper: engagement, priorities, escape references [62]-[71].
 
-Our reading of the algorithm, with the choices the paper leaves open (named ``Choice`` here and
-in the README):
+Our reading, with the choices the paper leaves open (marked Choice here, in the code and in
+the README):
 
-* Engagement (lines 3-8). Agent i engages object o (another agent, a rectangular or a circular
-  obstacle) when their gap is below the safety distance mu AND o stands in i's way: the segment
-  from i's centre to its formation point, inflated by alpha_i [66], touches o (Choice: the
-  paper engages on distance alone; without the "in the way" test an agent that has just been
-  released re-engages at once and detours around a neighbour it is merely passing).
-* Release (line 31). i drops o once that inflated segment is clear of o (Choice for the
-  paper's unspecified mu~_ij). An agent also drops another agent that sits on its own
-  formation point: going round it cannot help, the other one has to move (Choice; this fixes
-  a deadlock of the published algorithm where the lower-priority agent waits forever for a
-  higher-priority agent circling it).
+* The goal. The escape frame (line 11) and the "way" of line 31 point at each agent's goal:
+  its formation point p_if looked ahead along the formation's motion by lookahead_s, at most
+  alpha_i (Choice: a tracking agent sits on p_if itself, so the way to it has no direction).
+* In the way (Choice for the paper's d(O_i O_if, O_j) > mu~). Object o stands in agent i's way
+  when i's rectangle, swept straight to its goal, would touch it (an exact separating-axis
+  test); an engagement lasts while the sweep comes within eta of o (hysteresis).
+* Engaging obstacles (lines 3-8): gap below mu_obstacle_m and in the way.
+* Engaging agents (Choice; fixes the deadlocks of the published rule). A tracking agent
+  engages a neighbour whose gap is below mu_m only once it is stuck: it is farther than
+  stuck_distance_m (position error plus half-diagonal times heading error) from its formation
+  reference and has not come 5 cm closer for stall_time_s. If the neighbour is in its way it
+  goes round it; if not (two agents turning into each other), it backs off from it far enough
+  to turn (a one-point escape, "make room"). A neighbour sitting on i's goal is never gone
+  round: it has to move. ``agent_engagement = "distance"`` restores the paper's rule.
 * Yielding (lines 14-17, 35). An agent stands still (rho = 0) while a higher-priority agent
-  (smaller index) is escaping around it, unless it is engaged with two or more agents.
+  (smaller index) goes round it; with ``yield_rule = "paper"`` not while it is engaged with
+  two or more agents.
 * Side (lines 18-21). sigma = -1 (pass on the left, clockwise round o) if
   Lambda = max x^e + min x^e of o's corners in the escape frame is >= 0, else +1. For a circle,
   the sign of its centre's x^e [69], [70].
@@ -22,12 +27,13 @@ in the README):
   corners of o inflated by alpha_i [62]-[65], or, for a circle, an octagon whose edges lie at
   r_e [71] from the centre, its first vertex the paper's point [69]/[70] pushed out by
   1/cos(pi/8). The first vertex is the paper's min |x^e| with sigma x^e > 0 (ties to the
-  nearer one; stepped back along the walk while the straight way to it crosses o). When the
-  agent comes within eps of its escape point (line 26), t_e := now, the frame is rebuilt and
-  that engagement moves on to its next vertex in the sigma direction (Choice: the paper does
-  not say which point follows; walking round a convex polygon in one direction always makes
-  progress and never oscillates). With several engagements, the escape point is the current
-  vertex with the least |x^e| (line 40). Heading reference phi_id = phi_if(t_e).
+  nearer one; stepped back along the walk while the straight way to it crosses o). The walk
+  moves on to the next vertex in the sigma direction when the current one is reached (within
+  eps, line 26: t_e := now and the frame is rebuilt), when the next one is in plain sight, or
+  when the agent has stalled; only towards the goal: past the vertex nearest the goal the
+  engagement ends (Choice: the paper does not say which point follows; this never oscillates
+  and never wraps round to the far side). With several engagements the escape point is the
+  current vertex with the least |x^e| (line 40). Heading reference phi_id = phi_if(t_e).
 """
 
 from __future__ import annotations
@@ -95,7 +101,6 @@ class Avoidance:
         self._progress_dist = np.full(n, np.inf)
         self._progress_t = np.zeros(n)
         self._last_rho = np.ones(n)
-        self._yield_until = np.full(n, -np.inf)
 
     # ----- the objects an agent can engage ------------------------------------------------
     def _shape(self, key, q, agents, obstacles):
@@ -156,7 +161,6 @@ class Avoidance:
                 dist = float(np.hypot(*(q[i, :2] - qf[i, :2])) + r[i] * abs(wrap_angle(q[i, 2] - qf[i, 2])))
                 stuck[i] = (dist > self.params.stuck_distance_m
                             and self._stalled(i, t, dist, None, 0))
-        self._yield_until[self._yield_until < t] = -np.inf
         # lines 3-8, with the "in the way" test, and sides (18-21)
         for i, key in [(i, (AGENT, j)) for i, j in close_pairs] + [
             (i, (kind, k)) for i, kind, k in close_obstacles
@@ -167,7 +171,7 @@ class Avoidance:
             shape = self._shape(key, q, agents, obstacles)
             if self._blocks(i, key, shape, q, qf, for_engaging=True):
                 self._engage(i, key, shape, t, q, qf, formation_heading)
-            elif key[0] == AGENT:
+            elif key[0] == AGENT and stuck[i]:
                 # stuck beside a neighbour that is not in the way: the two are turning into
                 # each other. Back off from it far enough to turn freely, then carry on.
                 self._make_room(i, key, shape, t, q, formation_heading)
@@ -347,7 +351,7 @@ class Avoidance:
                 if i < j:
                     escaped_by_higher[j] = True
         involved = np.array([len(p) for p in partners])
-        yielding = escaped_by_higher | (self._yield_until >= 0)
+        yielding = escaped_by_higher
         if self.params.yield_rule == "paper":
             yielding &= involved < 2
         rho[yielding] = 0.0
