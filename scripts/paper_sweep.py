@@ -17,16 +17,18 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from oracle import min_gaps as shapely_min_gaps  # noqa: E402
+from test_paper_scenarios import DURATION_S  # noqa: E402  (the same runs as the test)
 
 from rect_platoon.kinematic import run
 from rect_platoon.scenario import load
 
-SCENARIOS = ("paper_lattice", "paper_circle", "paper_multicircle", "paper_line_obstacles")
+SCENARIOS = tuple(DURATION_S)
 
 
 def one(args):
     name, seed, step, out = args
-    sc = load(Path("scenarios") / f"{name}.toml").with_overrides(seed=seed, step_s=step)
+    sc = load(Path("scenarios") / f"{name}.toml").with_overrides(seed=seed, step_s=step,
+                                                                 duration_s=DURATION_S[name])
     d = Path(out) / f"{name}_s{seed}_dt{step}"
     res = run(sc, d)
     aa, ao = shapely_min_gaps(d)
@@ -52,7 +54,7 @@ def main(argv=None):
                                      "min_agent_gap_m", "min_obstacle_gap_m", "final_err_m",
                                      "wall_s"])
     g = df.groupby(["scenario", "step_s"])
-    print(g.agg(ft_max=("formation_time_s", "max"), ft_median=("formation_time_s", "median"),
+    print(g.agg(runs=("seed", "count"), ft_max=("formation_time_s", "max"), ft_median=("formation_time_s", "median"),
                 unformed=("formation_time_s", lambda x: int(x.isna().sum())),
                 min_aa=("min_agent_gap_m", "min"), min_ao=("min_obstacle_gap_m", "min"),
                 err_max=("final_err_m", "max"), wall=("wall_s", "mean")).to_string())

@@ -93,6 +93,12 @@ def _arr(rects):
     return np.atleast_2d(np.asarray(rects, dtype=float))
 
 
+def _random_rects(rng, n, min_size, max_size):
+    """(n, 5) random rectangles: centres in [-5, 5]^2, any heading, sides in the range."""
+    return np.column_stack([rng.uniform(-5, 5, n), rng.uniform(-5, 5, n), rng.uniform(-PI, PI, n),
+                            rng.uniform(min_size, max_size, n), rng.uniform(min_size, max_size, n)])
+
+
 def _polys(R):
     R = _arr(R)
     return shapely.polygons(vertices(*R.T))
@@ -273,8 +279,7 @@ def test_vertices_match_formulas_and_are_clockwise(seed):
 def test_point_rect_against_shapely(seed):
     rng = np.random.default_rng(seed)
     n = 2000
-    R = np.column_stack([rng.uniform(-5, 5, n), rng.uniform(-5, 5, n), rng.uniform(-PI, PI, n),
-                         rng.uniform(0.05, 6, n), rng.uniform(0.05, 6, n)])
+    R = _random_rects(rng, n, 0.05, 6)
     P = R[:, :2] + rng.uniform(-6, 6, (n, 2))
     pr = point_rect(P[:, 0], P[:, 1], *R.T)
     poly = _polys(R)
@@ -544,8 +549,7 @@ def test_overlap_gradient_coincident_centres_is_a_unit_push():
 # rect_circle_distance
 # --------------------------------------------------------------------------------------------
 def _random_circles(rng, n):
-    R = np.column_stack([rng.uniform(-5, 5, n), rng.uniform(-5, 5, n), rng.uniform(-PI, PI, n),
-                         rng.uniform(0.05, 8, n), rng.uniform(0.05, 8, n)])
+    R = _random_rects(rng, n, 0.05, 8)
     C = R[:, :2] + rng.uniform(-8, 8, (n, 2))
     r = rng.uniform(0.01, 4, n)
     return R, C, r
@@ -636,8 +640,7 @@ def _seg(P0, P1, R):
 def test_segment_rect_against_shapely(seed):
     rng = np.random.default_rng(seed)
     n = 3000
-    R = np.column_stack([rng.uniform(-5, 5, n), rng.uniform(-5, 5, n), rng.uniform(-PI, PI, n),
-                         rng.uniform(0.05, 8, n), rng.uniform(0.05, 8, n)])
+    R = _random_rects(rng, n, 0.05, 8)
     R[rng.random(n) < 0.15, 2] = 0.0  # axis-aligned: parallel segments hit the slab branch
     P0 = R[:, :2] + rng.uniform(-10, 10, (n, 2))
     P1 = R[:, :2] + rng.uniform(-10, 10, (n, 2))
@@ -659,8 +662,7 @@ def test_segment_rect_against_shapely(seed):
 def test_segment_crossing_rectangle_is_zero(seed):
     rng = np.random.default_rng(seed)
     n = 2000
-    R = np.column_stack([rng.uniform(-5, 5, n), rng.uniform(-5, 5, n), rng.uniform(-PI, PI, n),
-                         rng.uniform(0.5, 8, n), rng.uniform(0.5, 8, n)])
+    R = _random_rects(rng, n, 0.5, 8)
     # a line through an interior point, both end points well outside the rectangle
     lx, ly = rng.uniform(-0.45, 0.45, n) * R[:, 3], rng.uniform(-0.45, 0.45, n) * R[:, 4]
     c, s = np.cos(R[:, 2]), np.sin(R[:, 2])
