@@ -50,9 +50,21 @@ def main(argv=None) -> int:
         print(f"rect-platoon: {out}: cannot write: {e.strerror}", file=sys.stderr)
         return 2
     s = result.summary
-    print(json.dumps({k: s[k] for k in ("scenario", "formation_time_s", "min_agent_gap_m",
-                                         "min_obstacle_gap_m", "final_max_position_error_m",
-                                         "wall_time_s")}))
+    print(
+        json.dumps(
+            {
+                k: s[k]
+                for k in (
+                    "scenario",
+                    "formation_time_s",
+                    "min_agent_gap_m",
+                    "min_obstacle_gap_m",
+                    "final_max_position_error_m",
+                    "wall_time_s",
+                )
+            }
+        )
+    )
     print(f"wrote {out}/trajectories.csv, obstacles.csv, summary.json")
     return 0
 

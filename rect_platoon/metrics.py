@@ -19,16 +19,27 @@ def min_gaps(q: np.ndarray, agents: Agents, obstacles: Obstacles):
     obstacle_gap = np.full(n, np.inf)
     i, j = np.triu_indices(n, k=1)
     if i.size:
-        d = rect_rect_distance(q[i, 0], q[i, 1], q[i, 2], agents.length_m[i], agents.width_m[i],
-                               q[j, 0], q[j, 1], q[j, 2], agents.length_m[j], agents.width_m[j]).dist
+        d = rect_rect_distance(
+            q[i, 0],
+            q[i, 1],
+            q[i, 2],
+            agents.length_m[i],
+            agents.width_m[i],
+            q[j, 0],
+            q[j, 1],
+            q[j, 2],
+            agents.length_m[j],
+            agents.width_m[j],
+        ).dist
         np.minimum.at(agent_gap, i, d)
         np.minimum.at(agent_gap, j, d)
     for o in obstacles.rects:
         d = rect_rect_distance(q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m, *o).dist
         obstacle_gap = np.minimum(obstacle_gap, d)
     for c in obstacles.circles:
-        d = rect_circle_distance(q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m,
-                                 *c).dist
+        d = rect_circle_distance(
+            q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m, *c
+        ).dist
         obstacle_gap = np.minimum(obstacle_gap, d)
     return agent_gap, obstacle_gap
 
@@ -43,8 +54,9 @@ def formation_errors(q: np.ndarray, q_form: np.ndarray):
 class FormationClock:
     """Formation time: from when every agent is within tolerance of q_if and stays there."""
 
-    def __init__(self, position_tol_m=FORMATION_POSITION_TOL_M,
-                 heading_tol_rad=FORMATION_HEADING_TOL_RAD):
+    def __init__(
+        self, position_tol_m=FORMATION_POSITION_TOL_M, heading_tol_rad=FORMATION_HEADING_TOL_RAD
+    ):
         self.position_tol_m = position_tol_m
         self.heading_tol_rad = heading_tol_rad
         self.formed_since: float | None = None

@@ -22,13 +22,34 @@ from pathlib import Path
 import numpy as np
 
 TRAJECTORY_COLUMNS = (
-    "time_s", "agent_id", "x_m", "y_m", "heading_rad", "length_m", "width_m",
-    "ref_x_m", "ref_y_m", "ref_heading_rad", "form_x_m", "form_y_m", "form_heading_rad",
-    "mode", "min_agent_gap_m", "min_obstacle_gap_m",
+    "time_s",
+    "agent_id",
+    "x_m",
+    "y_m",
+    "heading_rad",
+    "length_m",
+    "width_m",
+    "ref_x_m",
+    "ref_y_m",
+    "ref_heading_rad",
+    "form_x_m",
+    "form_y_m",
+    "form_heading_rad",
+    "mode",
+    "min_agent_gap_m",
+    "min_obstacle_gap_m",
 )
 OBSTACLE_COLUMNS = (
-    "time_s", "obstacle_id", "kind", "x_m", "y_m", "heading_rad", "length_m", "width_m",
-    "radius_m", "source",
+    "time_s",
+    "obstacle_id",
+    "kind",
+    "x_m",
+    "y_m",
+    "heading_rad",
+    "length_m",
+    "width_m",
+    "radius_m",
+    "source",
 )
 
 
@@ -51,24 +72,43 @@ class Recorder:
         self._traj.writerow(TRAJECTORY_COLUMNS)
         self._obs.writerow(OBSTACLE_COLUMNS)
 
-    def record(self, t, q, length, width, q_ref, q_form, mode, agent_gap, obstacle_gap,
-               obstacles) -> None:
+    def record(
+        self, t, q, length, width, q_ref, q_form, mode, agent_gap, obstacle_gap, obstacles
+    ) -> None:
         tt = _num(t)
         # one writerows call per file and step: an interrupt lands between steps, not mid-step
         rows = []
         for k, aid in enumerate(self.agent_ids):
-            rows.append((
-                tt, aid, _num(q[k, 0]), _num(q[k, 1]), _num(q[k, 2]), _num(length[k]),
-                _num(width[k]), _num(q_ref[k, 0]), _num(q_ref[k, 1]), _num(q_ref[k, 2]),
-                _num(q_form[k, 0]), _num(q_form[k, 1]), _num(q_form[k, 2]), mode[k],
-                _num(agent_gap[k]), _num(obstacle_gap[k]),
-            ))
-        obs = [(tt, oid, "rect", _num(r[0]), _num(r[1]), _num(r[2]), _num(r[3]), _num(r[4]), "",
-                src) for r, oid, src in zip(obstacles.rects, obstacles.rect_ids,
-                                            obstacles.rect_sources)]
-        obs += [(tt, oid, "circle", _num(c[0]), _num(c[1]), "", "", "", _num(c[2]), src)
-                for c, oid, src in zip(obstacles.circles, obstacles.circle_ids,
-                                       obstacles.circle_sources)]
+            rows.append(
+                (
+                    tt,
+                    aid,
+                    _num(q[k, 0]),
+                    _num(q[k, 1]),
+                    _num(q[k, 2]),
+                    _num(length[k]),
+                    _num(width[k]),
+                    _num(q_ref[k, 0]),
+                    _num(q_ref[k, 1]),
+                    _num(q_ref[k, 2]),
+                    _num(q_form[k, 0]),
+                    _num(q_form[k, 1]),
+                    _num(q_form[k, 2]),
+                    mode[k],
+                    _num(agent_gap[k]),
+                    _num(obstacle_gap[k]),
+                )
+            )
+        obs = [
+            (tt, oid, "rect", _num(r[0]), _num(r[1]), _num(r[2]), _num(r[3]), _num(r[4]), "", src)
+            for r, oid, src in zip(obstacles.rects, obstacles.rect_ids, obstacles.rect_sources)
+        ]
+        obs += [
+            (tt, oid, "circle", _num(c[0]), _num(c[1]), "", "", "", _num(c[2]), src)
+            for c, oid, src in zip(
+                obstacles.circles, obstacles.circle_ids, obstacles.circle_sources
+            )
+        ]
         self._traj.writerows(rows)
         self._obs.writerows(obs)
         self._traj_f.flush()

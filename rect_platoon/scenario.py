@@ -33,15 +33,37 @@ class ScenarioError(ValueError):
     """A scenario file that cannot be used; the message names the file and the field."""
 
 
-_SCENARIO_KEYS = {"name": str, "duration_s": float, "step_s": float, "seed": int,
-                  "record_every": int}
-_AGENT_KEYS = {"count": int, "length_m": float, "width_m": float, "comm_range_m": float,
-               "sensing_range_m": float, "max_speed_mps": float, "max_turn_rate_radps": float,
-               "initial": str, "initial_radius_m": float, "poses": list}
-_OBSTACLE_KEYS = {"rect": {"kind": str, "id": str, "x_m": float, "y_m": float,
-                           "heading_rad": float, "length_m": float, "width_m": float},
-                  "circle": {"kind": str, "id": str, "x_m": float, "y_m": float,
-                             "radius_m": float}}
+_SCENARIO_KEYS = {
+    "name": str,
+    "duration_s": float,
+    "step_s": float,
+    "seed": int,
+    "record_every": int,
+}
+_AGENT_KEYS = {
+    "count": int,
+    "length_m": float,
+    "width_m": float,
+    "comm_range_m": float,
+    "sensing_range_m": float,
+    "max_speed_mps": float,
+    "max_turn_rate_radps": float,
+    "initial": str,
+    "initial_radius_m": float,
+    "poses": list,
+}
+_OBSTACLE_KEYS = {
+    "rect": {
+        "kind": str,
+        "id": str,
+        "x_m": float,
+        "y_m": float,
+        "heading_rad": float,
+        "length_m": float,
+        "width_m": float,
+    },
+    "circle": {"kind": str, "id": str, "x_m": float, "y_m": float, "radius_m": float},
+}
 _SECTIONS = ("scenario", "agents", "formation", "controller", "obstacles")
 
 
@@ -81,7 +103,7 @@ class Scenario:
     initial: np.ndarray  # (n, 3) x_m, y_m, heading_rad
     raw: dict
 
-    def with_overrides(self, seed=None, duration_s=None, step_s=None) -> "Scenario":
+    def with_overrides(self, seed=None, duration_s=None, step_s=None) -> Scenario:
         """The same scenario with command-line overrides (the random start redrawn for a seed)."""
         raw = {k: dict(v) if isinstance(v, dict) else v for k, v in self.raw.items()}
         sc = raw.setdefault("scenario", {})
@@ -144,8 +166,9 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
     """Validate a parsed scenario table and build the core's objects from it."""
     for section in raw:
         if section not in _SECTIONS:
-            raise ScenarioError(f"{path}: [{section}]: unknown section (expected one of "
-                                f"{', '.join(_SECTIONS)})")
+            raise ScenarioError(
+                f"{path}: [{section}]: unknown section (expected one of {', '.join(_SECTIONS)})"
+            )
     sc = _check(path, "scenario", raw.get("scenario", {}), _SCENARIO_KEYS)
     ag = _check(path, "agents", raw.get("agents", {}), _AGENT_KEYS)
     fo = _check(path, "formation", raw.get("formation", {}), _FORMATION_KEYS)
@@ -153,7 +176,11 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
 
     def positive(section, table, key, default=None, allow_zero=False):
         v = table.get(key, default)
-        if v is None or not (v > 0 or (allow_zero and v == 0)) or (isinstance(v, float) and math.isnan(v)):
+        if (
+            v is None
+            or not (v > 0 or (allow_zero and v == 0))
+            or (isinstance(v, float) and math.isnan(v))
+        ):
             raise ScenarioError(f"{path}: {section}.{key}: expected a positive number, got {v!r}")
         return v
 
@@ -164,8 +191,13 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
     n = positive("agents", ag, "count", 15)
     length = positive("agents", ag, "length_m", 3.0)
     width = positive("agents", ag, "width_m", 1.0)
-    for key in ("comm_range_m", "sensing_range_m", "max_speed_mps", "max_turn_rate_radps",
-                "initial_radius_m"):
+    for key in (
+        "comm_range_m",
+        "sensing_range_m",
+        "max_speed_mps",
+        "max_turn_rate_radps",
+        "initial_radius_m",
+    ):
         if key in ag:
             positive("agents", ag, key)
 
@@ -175,11 +207,14 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
         raise ScenarioError(f"{path}: controller.{e}") from None
 
     try:
-        agents = Agents(np.full(n, length), np.full(n, width),
-                        comm_range_m=ag.get("comm_range_m", 10.0),
-                        sensing_range_m=ag.get("sensing_range_m", 10.0),
-                        max_speed_mps=ag.get("max_speed_mps", np.inf),
-                        max_turn_rate_radps=ag.get("max_turn_rate_radps", np.inf))
+        agents = Agents(
+            np.full(n, length),
+            np.full(n, width),
+            comm_range_m=ag.get("comm_range_m", 10.0),
+            sensing_range_m=ag.get("sensing_range_m", 10.0),
+            max_speed_mps=ag.get("max_speed_mps", np.inf),
+            max_turn_rate_radps=ag.get("max_turn_rate_radps", np.inf),
+        )
         agents.check_ranges(params)
     except ValueError as e:
         raise ScenarioError(f"{path}: agents.{e}") from None
@@ -199,11 +234,14 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
         except (TypeError, ValueError):
             initial = None
         if initial is None or initial.shape != (n, 3) or not np.all(np.isfinite(initial)):
-            raise ScenarioError(f"{path}: agents.poses: expected {n} rows of [x_m, y_m, "
-                                f"heading_rad], got {poses!r}")
+            raise ScenarioError(
+                f"{path}: agents.poses: expected {n} rows of [x_m, y_m, heading_rad], got {poses!r}"
+            )
     else:
-        raise ScenarioError(f"{path}: agents.initial: expected 'paper', 'circle' or 'explicit', "
-                            f"got {initial_kind!r}")
+        raise ScenarioError(
+            f"{path}: agents.initial: expected 'paper', 'circle' or 'explicit', "
+            f"got {initial_kind!r}"
+        )
 
     kind = fo.pop("kind", "line")
     if kind == "antipodal":
@@ -213,8 +251,9 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
         try:
             fo["points"] = tuple(tuple(float(v) for v in row) for row in fo["points"])
         except (TypeError, ValueError):
-            raise ScenarioError(f"{path}: formation.points: expected rows of [x_m, y_m, "
-                                "heading_rad]") from None
+            raise ScenarioError(
+                f"{path}: formation.points: expected rows of [x_m, y_m, heading_rad]"
+            ) from None
     try:
         formation = Formation(kind=kind, n=n, **fo)
     except (TypeError, ValueError) as e:
@@ -222,8 +261,20 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
 
     obstacles = _obstacles(path, raw.get("obstacles", []))
     _check_initial_overlaps(path, initial, agents, obstacles)
-    return Scenario(path, sc.get("name", Path(path).stem), duration, step, seed, record_every,
-                    params, agents, formation, obstacles, initial, raw)
+    return Scenario(
+        path,
+        sc.get("name", Path(path).stem),
+        duration,
+        step,
+        seed,
+        record_every,
+        params,
+        agents,
+        formation,
+        obstacles,
+        initial,
+        raw,
+    )
 
 
 def _obstacles(path, rows) -> Obstacles:
@@ -244,40 +295,64 @@ def _obstacles(path, rows) -> Obstacles:
                 raise ScenarioError(f"{path}: {where}.{key}: missing")
         for key in ("length_m", "width_m", "radius_m"):
             if key in o and not o[key] > 0:
-                raise ScenarioError(f"{path}: {where}.{key}: expected a positive number, "
-                                    f"got {o[key]!r}")
+                raise ScenarioError(
+                    f"{path}: {where}.{key}: expected a positive number, got {o[key]!r}"
+                )
         oid = o.get("id", f"{kind}{k}")
         if kind == "rect":
-            rects.append([o["x_m"], o["y_m"], o.get("heading_rad", 0.0), o["length_m"], o["width_m"]])
+            rects.append(
+                [o["x_m"], o["y_m"], o.get("heading_rad", 0.0), o["length_m"], o["width_m"]]
+            )
             rect_ids.append(oid)
         else:
             circles.append([o["x_m"], o["y_m"], o["radius_m"]])
             circle_ids.append(oid)
-    return Obstacles(np.array(rects).reshape(-1, 5), np.array(circles).reshape(-1, 3),
-                     tuple(rect_ids), tuple(circle_ids))
+    return Obstacles(
+        np.array(rects).reshape(-1, 5),
+        np.array(circles).reshape(-1, 3),
+        tuple(rect_ids),
+        tuple(circle_ids),
+    )
 
 
 def _check_initial_overlaps(path, q, agents: Agents, obstacles: Obstacles) -> None:
     n = agents.n
     i, j = np.triu_indices(n, k=1)
     if i.size:
-        d = rect_rect_distance(q[i, 0], q[i, 1], q[i, 2], agents.length_m[i], agents.width_m[i],
-                               q[j, 0], q[j, 1], q[j, 2], agents.length_m[j], agents.width_m[j]).dist
+        d = rect_rect_distance(
+            q[i, 0],
+            q[i, 1],
+            q[i, 2],
+            agents.length_m[i],
+            agents.width_m[i],
+            q[j, 0],
+            q[j, 1],
+            q[j, 2],
+            agents.length_m[j],
+            agents.width_m[j],
+        ).dist
         bad = np.flatnonzero(d <= 0)
         if bad.size:
             a, b = i[bad[0]], j[bad[0]]
-            raise ScenarioError(f"{path}: agents.initial: agents {a} and {b} overlap at the start "
-                                f"(gap {d[bad[0]]:.3f} m)")
-    for kind, arr, ids in (("rect", obstacles.rects, obstacles.rect_ids),
-                           ("circle", obstacles.circles, obstacles.circle_ids)):
+            raise ScenarioError(
+                f"{path}: agents.initial: agents {a} and {b} overlap at the start "
+                f"(gap {d[bad[0]]:.3f} m)"
+            )
+    for kind, arr, ids in (
+        ("rect", obstacles.rects, obstacles.rect_ids),
+        ("circle", obstacles.circles, obstacles.circle_ids),
+    ):
         for k, o in enumerate(arr):
             if kind == "rect":
-                d = rect_rect_distance(q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m,
-                                       *o).dist
+                d = rect_rect_distance(
+                    q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m, *o
+                ).dist
             else:
-                d = rect_circle_distance(q[:, 0], q[:, 1], q[:, 2], agents.length_m,
-                                         agents.width_m, *o).dist
+                d = rect_circle_distance(
+                    q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m, *o
+                ).dist
             if np.any(d <= 0):
                 a = int(np.argmax(d <= 0))
-                raise ScenarioError(f"{path}: agents.initial: agent {a} overlaps obstacle {ids[k]} "
-                                    "at the start")
+                raise ScenarioError(
+                    f"{path}: agents.initial: agent {a} overlaps obstacle {ids[k]} at the start"
+                )

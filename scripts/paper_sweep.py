@@ -16,8 +16,8 @@ from pathlib import Path
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from oracle import min_gaps as shapely_min_gaps  # noqa: E402
-from test_paper_scenarios import DURATION_S  # noqa: E402  (the same runs as the test)
+from oracle import min_gaps as shapely_min_gaps
+from test_paper_scenarios import DURATION_S
 
 from rect_platoon.kinematic import run
 from rect_platoon.scenario import load
@@ -27,14 +27,23 @@ SCENARIOS = tuple(DURATION_S)
 
 def one(args):
     name, seed, step, out = args
-    sc = load(Path("scenarios") / f"{name}.toml").with_overrides(seed=seed, step_s=step,
-                                                                 duration_s=DURATION_S[name])
+    sc = load(Path("scenarios") / f"{name}.toml").with_overrides(
+        seed=seed, step_s=step, duration_s=DURATION_S[name]
+    )
     d = Path(out) / f"{name}_s{seed}_dt{step}"
     res = run(sc, d)
     aa, ao = shapely_min_gaps(d)
     s = res.summary
-    return (name, seed, step, s["formation_time_s"], aa, ao, s["final_max_position_error_m"],
-            s["wall_time_s"])
+    return (
+        name,
+        seed,
+        step,
+        s["formation_time_s"],
+        aa,
+        ao,
+        s["final_max_position_error_m"],
+        s["wall_time_s"],
+    )
 
 
 def main(argv=None):
@@ -50,14 +59,32 @@ def main(argv=None):
         for r in ex.map(one, jobs):
             rows.append(r)
             print(" ".join(str(v) for v in r), flush=True)
-    df = pd.DataFrame(rows, columns=["scenario", "seed", "step_s", "formation_time_s",
-                                     "min_agent_gap_m", "min_obstacle_gap_m", "final_err_m",
-                                     "wall_s"])
+    df = pd.DataFrame(
+        rows,
+        columns=[
+            "scenario",
+            "seed",
+            "step_s",
+            "formation_time_s",
+            "min_agent_gap_m",
+            "min_obstacle_gap_m",
+            "final_err_m",
+            "wall_s",
+        ],
+    )
     g = df.groupby(["scenario", "step_s"])
-    print(g.agg(runs=("seed", "count"), ft_max=("formation_time_s", "max"), ft_median=("formation_time_s", "median"),
-                unformed=("formation_time_s", lambda x: int(x.isna().sum())),
-                min_aa=("min_agent_gap_m", "min"), min_ao=("min_obstacle_gap_m", "min"),
-                err_max=("final_err_m", "max"), wall=("wall_s", "mean")).to_string())
+    print(
+        g.agg(
+            runs=("seed", "count"),
+            ft_max=("formation_time_s", "max"),
+            ft_median=("formation_time_s", "median"),
+            unformed=("formation_time_s", lambda x: int(x.isna().sum())),
+            min_aa=("min_agent_gap_m", "min"),
+            min_ao=("min_obstacle_gap_m", "min"),
+            err_max=("final_err_m", "max"),
+            wall=("wall_s", "mean"),
+        ).to_string()
+    )
     return 0
 
 

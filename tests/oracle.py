@@ -19,8 +19,15 @@ def corners(x, y, phi, length, width):
     c, s = np.cos(phi), np.sin(phi)
     out = []
     for sb, sa in ((1, 1), (1, -1), (-1, -1), (-1, 1)):
-        out.append(np.stack([x + sb * length / 2 * c - sa * width / 2 * s,
-                             y + sb * length / 2 * s + sa * width / 2 * c], axis=-1))
+        out.append(
+            np.stack(
+                [
+                    x + sb * length / 2 * c - sa * width / 2 * s,
+                    y + sb * length / 2 * s + sa * width / 2 * c,
+                ],
+                axis=-1,
+            )
+        )
     return np.stack(out, axis=-2)
 
 
@@ -43,8 +50,9 @@ def min_gaps(run_dir) -> tuple[float, float]:
             continue
         for row in o.itertuples():
             if row.kind == "rect":
-                shape = shapely.Polygon(corners(row.x_m, row.y_m, row.heading_rad, row.length_m,
-                                                row.width_m))
+                shape = shapely.Polygon(
+                    corners(row.x_m, row.y_m, row.heading_rad, row.length_m, row.width_m)
+                )
                 d = shapely.distance(polys, shape)
             else:
                 shape = shapely.Point(row.x_m, row.y_m).buffer(row.radius_m, quad_segs=64)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -20,8 +19,14 @@ LINE = ROOT / "scenarios" / "paper_line_obstacles.toml"
 
 
 def cli(*args, **kw):
-    return subprocess.run([sys.executable, "-m", "rect_platoon", *map(str, args)],
-                          capture_output=True, text=True, cwd=ROOT, **kw)
+    return subprocess.run(
+        [sys.executable, "-m", "rect_platoon", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+        **kw,
+    )
 
 
 def test_run_writes_the_schema(tmp_path):
@@ -43,19 +48,26 @@ def _bad(tmp_path, text):
     return p, cli("run", p, "--out", tmp_path / "out")
 
 
-@pytest.mark.parametrize("text, field", [
-    ("[agents]\ncount = 3\ncolour = 'red'\n", "agents.colour"),
-    ("[controller]\nc1 = 'big'\n", "controller.c1"),
-    ("[agents]\nlength_m = -3.0\n", "agents.length_m"),
-    ("[agents]\ncount = 2\ninitial = 'explicit'\nposes = [[0, 0, 0], [1, 0, 0]]\n",
-     "agents.initial"),
-    ("[[obstacles]]\nkind = 'rect'\nx_m = 0\ny_m = 0\nlength_m = 2\nwidth_m = 0\n",
-     "obstacles[0].width_m"),
-    ("[scenario]\nstep_s = 0\n", "scenario.step_s"),
-    ("[formation]\nkind = 'blob'\n", "formation.kind"),
-    ("[scenery]\nx = 1\n", "[scenery]"),
-    ("[agents\n", "not valid TOML"),
-])
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("[agents]\ncount = 3\ncolour = 'red'\n", "agents.colour"),
+        ("[controller]\nc1 = 'big'\n", "controller.c1"),
+        ("[agents]\nlength_m = -3.0\n", "agents.length_m"),
+        (
+            "[agents]\ncount = 2\ninitial = 'explicit'\nposes = [[0, 0, 0], [1, 0, 0]]\n",
+            "agents.initial",
+        ),
+        (
+            "[[obstacles]]\nkind = 'rect'\nx_m = 0\ny_m = 0\nlength_m = 2\nwidth_m = 0\n",
+            "obstacles[0].width_m",
+        ),
+        ("[scenario]\nstep_s = 0\n", "scenario.step_s"),
+        ("[formation]\nkind = 'blob'\n", "formation.kind"),
+        ("[scenery]\nx = 1\n", "[scenery]"),
+        ("[agents\n", "not valid TOML"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(tmp_path, text, field):
     p, r = _bad(tmp_path, text)
     assert r.returncode == 2
@@ -72,9 +84,23 @@ def test_missing_file(tmp_path):
 
 
 def test_interrupt_keeps_what_was_recorded(tmp_path):
-    proc = subprocess.Popen([sys.executable, "-m", "rect_platoon", "run", str(LINE), "--out",
-                             str(tmp_path), "--duration", "400"], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "rect_platoon",
+            "run",
+            str(LINE),
+            "--out",
+            str(tmp_path),
+            "--duration",
+            "400",
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     csv = tmp_path / "trajectories.csv"
     deadline = time.time() + 60
     while time.time() < deadline and (not csv.exists() or csv.stat().st_size < 20000):

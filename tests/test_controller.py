@@ -8,14 +8,13 @@ import sys
 import numpy as np
 import pytest
 import shapely
-from oracle import corners
+from oracle import corners, min_gaps
 
 from rect_platoon.core.controller import FormationController
 from rect_platoon.core.formations import KINDS, Formation
 from rect_platoon.core.model import Agents, ControlParams, Obstacles
 from rect_platoon.kinematic import run
 from rect_platoon.scenario import build
-from oracle import min_gaps
 
 
 def controller(n, formation, **agent_kw):
@@ -24,8 +23,10 @@ def controller(n, formation, **agent_kw):
 
 
 def test_core_imports_without_sumo():
-    code = ("import sys; sys.modules['libsumo'] = None; sys.modules['traci'] = None; "
-            "import rect_platoon.core.controller, rect_platoon.kinematic")
+    code = (
+        "import sys; sys.modules['libsumo'] = None; sys.modules['traci'] = None; "
+        "import rect_platoon.core.controller, rect_platoon.kinematic"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
@@ -68,8 +69,9 @@ def test_paper_formations_match_section_v():
     q, _ = Formation("circle", n, omega_radps=0.5).reference(1.0)
     ang = 0.5 + 2 * np.pi * i / n
     assert np.allclose(q[:, 0], 20 * np.cos(ang)) and np.allclose(q[:, 2], np.pi / 2 + ang)
-    q, _ = Formation("multicircle", n, radius_m=15.0, radius_step_m=3.0,
-                     omega_radps=0.3).reference(1.0)
+    q, _ = Formation("multicircle", n, radius_m=15.0, radius_step_m=3.0, omega_radps=0.3).reference(
+        1.0
+    )
     assert np.allclose(q[:, 1], (15 + 3 * (i - 1)) * np.sin(0.3))
     q, _ = Formation("lattice", n).reference(0.0)
     r0 = np.where(i <= 5, 10, 20)
@@ -105,16 +107,18 @@ def test_obstacle_outside_sensing_range_changes_nothing():
     q = np.array([[0.0, 0.0, 0.0]])
     f = Formation("points", 1, points=((10.0, 0.0, 0.0),))
     near = Obstacles(rects=[[3.0, 1.2, 0.0, 2.0, 0.8]])
-    far = Obstacles(rects=[[3.0, 1.2, 0.0, 2.0, 0.8], [0.0, 14.0, 0.0, 2.0, 2.0]],
-                    circles=[[-13.0, 0.0, 1.0]])
+    far = Obstacles(
+        rects=[[3.0, 1.2, 0.0, 2.0, 0.8], [0.0, 14.0, 0.0, 2.0, 2.0]], circles=[[-13.0, 0.0, 1.0]]
+    )
     for t in (0.0, 0.7):
         a = controller(1, f, sensing_range_m=10.0).command(t, q, near).u
         b = controller(1, f, sensing_range_m=10.0).command(t, q, far).u
         assert np.array_equal(a, b)
     # an obstacle inside the range does change the command
     close = Obstacles(rects=[[3.0, 1.2, 0.0, 2.0, 0.8], [0.0, 1.0, 0.0, 2.0, 0.4]])
-    assert not np.array_equal(controller(1, f).command(0.0, q, close).u,
-                              controller(1, f).command(0.0, q, near).u)
+    assert not np.array_equal(
+        controller(1, f).command(0.0, q, close).u, controller(1, f).command(0.0, q, near).u
+    )
 
 
 @pytest.mark.parametrize("step_s", [0.01, 0.05, 0.2, 0.5, 1.0])
@@ -132,10 +136,11 @@ def test_guard_keeps_rectangles_apart_at_any_step(step_s):
 
 
 def _liveness(n, step_s, duration_s, tmp_path):
-    raw = {"scenario": {"duration_s": duration_s, "step_s": step_s},
-           "agents": {"count": n, "initial": "circle",
-                      "initial_radius_m": 10.0 if n == 2 else 30.0},
-           "formation": {"kind": "antipodal"}}
+    raw = {
+        "scenario": {"duration_s": duration_s, "step_s": step_s},
+        "agents": {"count": n, "initial": "circle", "initial_radius_m": 10.0 if n == 2 else 30.0},
+        "formation": {"kind": "antipodal"},
+    }
     result = run(build(raw, f"antipodal{n}"), tmp_path / f"live{n}")
     aa, _ = min_gaps(tmp_path / f"live{n}")
     return result.summary, aa
@@ -153,8 +158,9 @@ def test_antipodal_swaps_arrive_without_collision(n, step_s, tmp_path):
 
 def test_speed_and_turn_rate_limits_hold_over_every_step():
     f = Formation("points", 2, points=((30.0, 0.0, 3.0), (-30.0, 5.0, -3.0)))
-    agents = Agents(np.full(2, 3.0), np.full(2, 1.0), max_speed_mps=[1.5, 4.0],
-                    max_turn_rate_radps=[0.2, 0.5])
+    agents = Agents(
+        np.full(2, 3.0), np.full(2, 1.0), max_speed_mps=[1.5, 4.0], max_turn_rate_radps=[0.2, 0.5]
+    )
     c = FormationController(ControlParams(), agents, f)
     q = np.array([[0.0, 0.0, 0.0], [0.0, 6.0, 0.0]])
     t, dt = 0.0, 0.5

@@ -43,8 +43,12 @@ CATALOGUE = [
     # touching edges (full shared edge, and a partial shared edge)
     ("touch_edge_full", (0, 0, 0, 4, 2), (4, 0, 0, 4, 2), 0.0),
     ("touch_edge_partial", (0, 0, 0, 4, 2), (1, 2, 0, 4, 2), 0.0),
-    ("touch_edge_rotated_30deg", (0, 0, PI / 6, 4, 2),
-     (4 * math.cos(PI / 6), 4 * math.sin(PI / 6), PI / 6, 4, 2), 0.0),
+    (
+        "touch_edge_rotated_30deg",
+        (0, 0, PI / 6, 4, 2),
+        (4 * math.cos(PI / 6), 4 * math.sin(PI / 6), PI / 6, 4, 2),
+        0.0,
+    ),
     # identical rectangles: the cheapest way out is across the short side
     ("identical", (1, 2, 0.7, 4, 2), (1, 2, 0.7, 4, 2), -2.0),
     ("identical_square", (0, 0, 0, 3, 3), (0, 0, 0, 3, 3), -3.0),
@@ -73,8 +77,12 @@ CATALOGUE = [
     ("huge_touch", (1e6, 1e6, 0, 4, 2), (1e6 + 4, 1e6, 0, 4, 2), 0.0),
     ("huge_gap", (1e6, -1e6, 0, 4, 2), (1e6 + 5, -1e6, 0, 4, 2), 1.0),
     ("huge_plus", (1e6, 1e6, 0, 10, 0.5), (1e6, 1e6, PI / 2, 10, 0.5), -5.25),
-    ("huge_rotated_gap", (1e6, 1e6, 0.3, 4, 2),
-     (1e6 + 5 * math.cos(0.3), 1e6 + 5 * math.sin(0.3), 0.3, 4, 2), 1.0),
+    (
+        "huge_rotated_gap",
+        (1e6, 1e6, 0.3, 4, 2),
+        (1e6 + 5 * math.cos(0.3), 1e6 + 5 * math.sin(0.3), 0.3, 4, 2),
+        1.0,
+    ),
     # tiny sizes
     ("tiny_gap", (0, 0, 0, 1e-3, 1e-3), (2e-3, 0, 0, 1e-3, 1e-3), 1e-3),
     ("tiny_touch", (0, 0, 0, 1e-3, 1e-3), (1e-3, 0, 0, 1e-3, 1e-3), 0.0),
@@ -95,8 +103,15 @@ def _arr(rects):
 
 def _random_rects(rng, n, min_size, max_size):
     """(n, 5) random rectangles: centres in [-5, 5]^2, any heading, sides in the range."""
-    return np.column_stack([rng.uniform(-5, 5, n), rng.uniform(-5, 5, n), rng.uniform(-PI, PI, n),
-                            rng.uniform(min_size, max_size, n), rng.uniform(min_size, max_size, n)])
+    return np.column_stack(
+        [
+            rng.uniform(-5, 5, n),
+            rng.uniform(-5, 5, n),
+            rng.uniform(-PI, PI, n),
+            rng.uniform(min_size, max_size, n),
+            rng.uniform(min_size, max_size, n),
+        ]
+    )
 
 
 def _polys(R):
@@ -129,7 +144,7 @@ def _minkowski(Ri, Rj):
 
 
 def _tol(Ri, Rj, base=1e-9):
-    """Absolute tolerance: 1e-9, widened by the float resolution of the coordinates (1e6 -> 1e-10)."""
+    """Absolute tolerance: 1e-9, widened by the coordinates' float resolution (1e6 -> 1e-10)."""
     Ri, Rj = _arr(Ri), _arr(Rj)
     scale = np.maximum(np.abs(Ri[:, :2]).max(axis=1), np.abs(Rj[:, :2]).max(axis=1))
     return base + 1e-15 * scale
@@ -162,10 +177,15 @@ def _random_pairs(rng, n):
 
 def _touching_pairs(rng, n):
     """Rectangle j placed outside i with one of its vertices on the boundary of i."""
-    Ri = np.column_stack([
-        rng.uniform(-10, 10, n), rng.uniform(-10, 10, n), rng.uniform(-PI, PI, n),
-        rng.uniform(0.1, 8, n), rng.uniform(0.1, 8, n),
-    ])
+    Ri = np.column_stack(
+        [
+            rng.uniform(-10, 10, n),
+            rng.uniform(-10, 10, n),
+            rng.uniform(-PI, PI, n),
+            rng.uniform(0.1, 8, n),
+            rng.uniform(0.1, 8, n),
+        ]
+    )
     v = vertices(*Ri.T)
     e = rng.integers(0, 4, n)
     a, b = v[np.arange(n), e], v[np.arange(n), (e + 1) % 4]
@@ -207,8 +227,9 @@ def _vertex_distances(Ri, Rj):
 
 
 SEEDS = st.integers(min_value=0, max_value=2**32 - 1)
-BATCH_SETTINGS = settings(max_examples=10, deadline=None,
-                          suppress_health_check=[HealthCheck.too_slow])
+BATCH_SETTINGS = settings(
+    max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
 
 coord = st.floats(-30, 30, allow_nan=False, allow_infinity=False)
 angle = st.one_of(
@@ -253,12 +274,15 @@ def test_vertices_match_formulas_and_are_clockwise(seed):
     v = vertices(x, y, phi, b, a)
     assert v.shape == (n, 4, 2)
     c, s = np.cos(phi), np.sin(phi)
-    lit = np.stack([  # FORMULAS.md [1]-[4], written out literally
-        np.stack([x + b / 2 * c - a / 2 * s, y + b / 2 * s + a / 2 * c], -1),
-        np.stack([x + b / 2 * c + a / 2 * s, y + b / 2 * s - a / 2 * c], -1),
-        np.stack([x - b / 2 * c + a / 2 * s, y - b / 2 * s - a / 2 * c], -1),
-        np.stack([x - b / 2 * c - a / 2 * s, y - b / 2 * s + a / 2 * c], -1),
-    ], axis=1)
+    lit = np.stack(
+        [  # FORMULAS.md [1]-[4], written out literally
+            np.stack([x + b / 2 * c - a / 2 * s, y + b / 2 * s + a / 2 * c], -1),
+            np.stack([x + b / 2 * c + a / 2 * s, y + b / 2 * s - a / 2 * c], -1),
+            np.stack([x - b / 2 * c + a / 2 * s, y - b / 2 * s - a / 2 * c], -1),
+            np.stack([x - b / 2 * c - a / 2 * s, y - b / 2 * s + a / 2 * c], -1),
+        ],
+        axis=1,
+    )
     np.testing.assert_allclose(v, lit, atol=1e-12)
     # clockwise: shapely says not ccw, shoelace signed area is -a*b
     assert not shapely.is_ccw(shapely.linearrings(v)).any()
@@ -302,16 +326,20 @@ def test_point_rect_against_shapely(seed):
 
 def test_point_rect_explicit():
     # rectangle centred (1, 2), heading +y, length 4 (along y), width 2 (along x)
-    pr = point_rect(np.array([1.0, 4.0, 1.0, 4.0]), np.array([2.5, 2.0, 7.0, 6.0]),
-                    1.0, 2.0, PI / 2, 4.0, 2.0)
+    pr = point_rect(
+        np.array([1.0, 4.0, 1.0, 4.0]), np.array([2.5, 2.0, 7.0, 6.0]), 1.0, 2.0, PI / 2, 4.0, 2.0
+    )
     np.testing.assert_allclose(pr.dist, [0.0, 2.0, 3.0, math.hypot(2.0, 2.0)], atol=1e-12)
 
 
 # --------------------------------------------------------------------------------------------
 # rect_rect_distance: catalogue
 # --------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("name,ri,rj,expected", [c for c in CATALOGUE if c[3] is not None],
-                         ids=[c[0] for c in CATALOGUE if c[3] is not None])
+@pytest.mark.parametrize(
+    "name,ri,rj,expected",
+    [c for c in CATALOGUE if c[3] is not None],
+    ids=[c[0] for c in CATALOGUE if c[3] is not None],
+)
 def test_catalogue_expected_value(name, ri, rj, expected):
     d = float(_dist(ri, rj).dist[0])
     assert d == pytest.approx(expected, abs=float(_tol(ri, rj)[0]))
@@ -622,8 +650,12 @@ def test_rect_circle_rigid_motion_invariance(seed):
     th = rng.uniform(-PI, PI, 2000)
     t = rng.uniform(-100, 100, (2000, 2))
     R2 = _rigid(R, th, *t.T)
-    C2 = np.column_stack([np.cos(th) * C[:, 0] - np.sin(th) * C[:, 1] + t[:, 0],
-                          np.sin(th) * C[:, 0] + np.cos(th) * C[:, 1] + t[:, 1]])
+    C2 = np.column_stack(
+        [
+            np.cos(th) * C[:, 0] - np.sin(th) * C[:, 1] + t[:, 0],
+            np.sin(th) * C[:, 0] + np.cos(th) * C[:, 1] + t[:, 1],
+        ]
+    )
     d2 = rect_circle_distance(*R2.T, C2[:, 0], C2[:, 1], r).dist
     np.testing.assert_allclose(d2, d, atol=1e-9)
 

@@ -9,18 +9,26 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from oracle import min_gaps
+
 from rect_platoon.kinematic import run
 from rect_platoon.scenario import load
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 # what the paper reports (about 16 s, 6 s, 6 s; line: back in formation by t = 35 s)
-PAPER_FORMATION_S = {"paper_lattice": 16.0, "paper_circle": 6.0, "paper_multicircle": 6.0,
-                     "paper_line_obstacles": 35.0}
+PAPER_FORMATION_S = {
+    "paper_lattice": 16.0,
+    "paper_circle": 6.0,
+    "paper_multicircle": 6.0,
+    "paper_line_obstacles": 35.0,
+}
 # long enough to see whether every run forms at all, even where it is slower than the paper
-DURATION_S = {"paper_lattice": 30.0, "paper_circle": 20.0, "paper_multicircle": 20.0,
-              "paper_line_obstacles": 50.0}
+DURATION_S = {
+    "paper_lattice": 30.0,
+    "paper_circle": 20.0,
+    "paper_multicircle": 20.0,
+    "paper_line_obstacles": 50.0,
+}
 SEEDS = range(20)
 
 
@@ -29,8 +37,9 @@ SEEDS = range(20)
 @pytest.mark.parametrize("step_s", [0.05, 0.5])
 @pytest.mark.parametrize("name", sorted(PAPER_FORMATION_S))
 def test_paper_scenario(name, step_s, seed, tmp_path):
-    scenario = load(SCENARIOS / f"{name}.toml").with_overrides(seed=seed, step_s=step_s,
-                                                               duration_s=DURATION_S[name])
+    scenario = load(SCENARIOS / f"{name}.toml").with_overrides(
+        seed=seed, step_s=step_s, duration_s=DURATION_S[name]
+    )
     summary = run(scenario, tmp_path).summary
     agent_gap, obstacle_gap = min_gaps(tmp_path)
     assert agent_gap > 0, f"agents touched or overlapped (oracle gap {agent_gap})"
@@ -40,5 +49,7 @@ def test_paper_scenario(name, step_s, seed, tmp_path):
     assert summary["final_max_position_error_m"] < 0.05
     if summary["formation_time_s"] > PAPER_FORMATION_S[name]:
         # measured and reported in the README: this run is slower than the paper's figure
-        pytest.xfail(f"formed at {summary['formation_time_s']:.2f} s, the paper reports "
-                     f"{PAPER_FORMATION_S[name]} s")
+        pytest.xfail(
+            f"formed at {summary['formation_time_s']:.2f} s, the paper reports "
+            f"{PAPER_FORMATION_S[name]} s"
+        )

@@ -66,8 +66,9 @@ def test_smooth_step_saturates_outside(ab, p, t):
     assert float(smooth_step_derivative(b + t, a, b, p)) == 0.0
 
 
-@given(ab=intervals(), p=orders, u1=st.floats(-0.5, 1.5, **finite),
-       u2=st.floats(-0.5, 1.5, **finite))
+@given(
+    ab=intervals(), p=orders, u1=st.floats(-0.5, 1.5, **finite), u2=st.floats(-0.5, 1.5, **finite)
+)
 @settings(max_examples=1000, deadline=None)
 def test_smooth_step_monotone(ab, p, u1, u2):
     a, b = ab
@@ -86,11 +87,13 @@ def test_smooth_step_monotone(ab, p, u1, u2):
 def test_smooth_step_closed_forms(u):
     assert float(smooth_step(u, 0.0, 1.0, 1)) == pytest.approx(3 * u**2 - 2 * u**3, abs=1e-12)
     assert float(smooth_step(u, 0.0, 1.0, 2)) == pytest.approx(
-        10 * u**3 - 15 * u**4 + 6 * u**5, abs=1e-12)
+        10 * u**3 - 15 * u**4 + 6 * u**5, abs=1e-12
+    )
     # on a shifted, scaled interval the same closed form holds in u = (x - a) / (b - a)
     a, b = -2.0, 1.5
     assert float(smooth_step(a + u * (b - a), a, b, 1)) == pytest.approx(
-        3 * u**2 - 2 * u**3, abs=1e-12)
+        3 * u**2 - 2 * u**3, abs=1e-12
+    )
 
 
 @pytest.mark.parametrize("p", [1, 2, 3, 4, 5])
@@ -115,7 +118,8 @@ def test_smooth_step_antisymmetry(ab, p, u):
     a, b = ab
     x = a + u * (b - a)
     assert float(smooth_step(a + b - x, a, b, p)) == pytest.approx(
-        1.0 - float(smooth_step(x, a, b, p)), abs=1e-9)
+        1.0 - float(smooth_step(x, a, b, p)), abs=1e-9
+    )
 
 
 def test_smooth_step_bounded_and_monotone_near_b():
@@ -137,8 +141,9 @@ def test_smooth_step_rejects_order_zero():
 
 def test_smooth_step_vectorised():
     x = np.array([[-1.0, 0.25], [0.5, 2.0]])
-    np.testing.assert_allclose(smooth_step(x, 0.0, 1.0, 1), [[0.0, 0.15625], [0.5, 1.0]],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        smooth_step(x, 0.0, 1.0, 1), [[0.0, 0.15625], [0.5, 1.0]], atol=1e-12
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -159,12 +164,12 @@ def test_smooth_step_derivative_finite_differences(ab, p, u):
 @pytest.mark.parametrize("p", [1, 2, 3])
 def test_smooth_step_derivative_closed_form(p):
     u = np.linspace(0.01, 0.99, 99)
-    expected = {1: 6 * u * (1 - u), 2: 30 * u**2 * (1 - u) ** 2,
-                3: 140 * u**3 * (1 - u) ** 3}[p]
+    expected = {1: 6 * u * (1 - u), 2: 30 * u**2 * (1 - u) ** 2, 3: 140 * u**3 * (1 - u) ** 3}[p]
     np.testing.assert_allclose(smooth_step_derivative(u, 0.0, 1.0, p), expected, atol=1e-12)
     # chain rule on the interval [1, 3]: dh/dx = dh/du / 2
-    np.testing.assert_allclose(smooth_step_derivative(1 + 2 * u, 1.0, 3.0, p), expected / 2,
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        smooth_step_derivative(1 + 2 * u, 1.0, 3.0, p), expected / 2, atol=1e-12
+    )
 
 
 @pytest.mark.parametrize("p", [1, 2, 3, 4, 5])
@@ -173,8 +178,9 @@ def test_smooth_step_derivative_general_form_and_ends(p):
     # like eps^p at both ends (C^p)
     c = math.factorial(2 * p + 1) / math.factorial(p) ** 2
     u = np.concatenate([[1e-4, 1e-3], np.linspace(0.05, 0.95, 19), [1 - 1e-3, 1 - 1e-4]])
-    np.testing.assert_allclose(smooth_step_derivative(u, 0.0, 1.0, p),
-                               c * u**p * (1 - u) ** p, rtol=1e-9)
+    np.testing.assert_allclose(
+        smooth_step_derivative(u, 0.0, 1.0, p), c * u**p * (1 - u) ** p, rtol=1e-9
+    )
     assert float(smooth_step_derivative(0.0, 0.0, 1.0, p)) == 0.0
     assert float(smooth_step_derivative(1.0, 0.0, 1.0, p)) == 0.0
 
@@ -300,7 +306,8 @@ def test_wrap_angle_identity_inside(a):
 
 def test_wrap_angle_explicit():
     a = np.array([0.0, PI, -PI, 3 * PI, -3 * PI, 2 * PI, -1.5 * PI, 1.5 * PI, 7.0, -7.0])
-    expected = np.array([0.0, PI, PI, PI, PI, 0.0, 0.5 * PI, -0.5 * PI,
-                         7.0 - 2 * PI, -7.0 + 2 * PI])
+    expected = np.array(
+        [0.0, PI, PI, PI, PI, 0.0, 0.5 * PI, -0.5 * PI, 7.0 - 2 * PI, -7.0 + 2 * PI]
+    )
     np.testing.assert_allclose(wrap_angle(a), expected, atol=1e-14)
     assert wrap_angle(a).shape == a.shape

@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from oracle import min_gaps
+
 from rect_platoon.kinematic import run
 from rect_platoon.scenario import load
 

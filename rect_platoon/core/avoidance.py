@@ -42,14 +42,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .potentials import wrap_angle
 from .geometry import (
     point_rect,
-    sweep_separation,
     segment_point_distance,
     segment_rect_distance,
+    sweep_separation,
     vertices,
 )
+from .potentials import wrap_angle
 
 AGENT, RECT, CIRCLE = "agent", "rect", "circle"
 TRACKING, ESCAPING, YIELDING = "tracking", "escaping", "yielding"
@@ -92,7 +92,7 @@ class Avoidance:
         self.half_diag = half_diag_m
         self.length = np.asarray(length_m, dtype=float)
         self.width = np.asarray(width_m, dtype=float)
-        self.engaged: list[dict[tuple[str, int], Engagement]] = [dict() for _ in range(n)]
+        self.engaged: list[dict[tuple[str, int], Engagement]] = [{} for _ in range(n)]
         self.frame_origin = np.zeros((n, 2))
         self.frozen_heading = np.zeros(n)
         self.target = np.full((n, 2), np.nan)
@@ -135,8 +135,9 @@ class Avoidance:
         return vertices(*shape, inflate=self.alpha[i])  # [62]-[65]
 
     # ----- the algorithm ------------------------------------------------------------------
-    def update(self, t, q, qf, goal, agents, obstacles, close_pairs, close_obstacles,
-               formation_heading):
+    def update(
+        self, t, q, qf, goal, agents, obstacles, close_pairs, close_obstacles, formation_heading
+    ):
         """One pass of Algorithm 1 at time t.
 
         close_pairs: (i, j) with i seeing j and d_ij < mu_m (ordered both ways).
@@ -146,7 +147,9 @@ class Avoidance:
             useless for a moving formation: a tracking agent sits on it, so "the way to it"
             has no direction. Choice: p_if + lookahead_s * pdot_if).
         formation_heading: phi_if(t) for every agent (frozen into phi_id on events).
-        Returns rho (n,), escape target (n, 2) or NaN, heading ref (n,), mode (n,).
+        Returns rho (n,) and mode (n,); the escape point of each agent (NaN while it tracks
+        its formation) is left in ``self.target``, its heading reference in
+        ``self.frozen_heading``.
         """
         # Choice: agents engage each other only when a tracking agent is stuck: it has not
         # come closer to its formation reference (position and heading) for stall_time_s.
@@ -158,15 +161,19 @@ class Avoidance:
         r = self.half_diag
         for i in range(self.n):
             if not self.engaged[i]:
-                dist = float(np.hypot(*(q[i, :2] - qf[i, :2])) + r[i] * abs(wrap_angle(q[i, 2] - qf[i, 2])))
-                stuck[i] = (dist > self.params.stuck_distance_m
-                            and self._stalled(i, t, dist, None, 0))
+                dist = float(
+                    np.hypot(*(q[i, :2] - qf[i, :2])) + r[i] * abs(wrap_angle(q[i, 2] - qf[i, 2]))
+                )
+                stuck[i] = dist > self.params.stuck_distance_m and self._stalled(
+                    i, t, dist, None, 0
+                )
         # lines 3-8, with the "in the way" test, and sides (18-21)
         for i, key in [(i, (AGENT, j)) for i, j in close_pairs] + [
             (i, (kind, k)) for i, kind, k in close_obstacles
         ]:
-            if key in self.engaged[i] or (key[0] == AGENT and not stuck[i]
-                                          and self.params.agent_engagement == "stuck"):
+            if key in self.engaged[i] or (
+                key[0] == AGENT and not stuck[i] and self.params.agent_engagement == "stuck"
+            ):
                 continue
             shape = self._shape(key, q, agents, obstacles)
             if self._blocks(i, key, shape, q, qf, for_engaging=True):
@@ -183,8 +190,9 @@ class Avoidance:
             # line 31: release what no longer stands in the way
             for key in list(eng):
                 shape = self._shape(key, q, agents, obstacles)
-                if eng[key].room is None and not self._blocks(i, key, shape, q, qf,
-                                                              for_engaging=False):
+                if eng[key].room is None and not self._blocks(
+                    i, key, shape, q, qf, for_engaging=False
+                ):
                     del eng[key]
             if not eng:
                 self.target[i] = np.nan
@@ -204,8 +212,11 @@ class Avoidance:
             # to it keeps the agent's half-diagonal off o): the walk cuts the corner instead of
             # stopping on it, a taut string round o.
             dist = float(np.hypot(*(q[i, :2] - self.target[i])))
-            if (dist < self.params.eps_m or self._stalled(i, t, dist, key, e.waypoint)
-                    or self._next_in_sight(i, q, e, key, shape)):
+            if (
+                dist < self.params.eps_m
+                or self._stalled(i, t, dist, key, e.waypoint)
+                or self._next_in_sight(i, q, e, key, shape)
+            ):
                 wp = self._waypoints(i, e, shape)
                 nxt = (e.waypoint + (1 if e.sigma < 0 else -1)) % len(wp)
                 goal = self.goal[i]
@@ -237,8 +248,11 @@ class Avoidance:
     def _stalled(self, i, t, dist, key, waypoint) -> bool:
         """True once agent i has not come closer to the same reference for stall_time_s."""
         ref = (key, waypoint)
-        if (self._progress_ref[i] != ref or dist < self._progress_dist[i] - 0.05
-                or self._last_rho[i] == 0):
+        if (
+            self._progress_ref[i] != ref
+            or dist < self._progress_dist[i] - 0.05
+            or self._last_rho[i] == 0
+        ):
             self._progress_ref[i], self._progress_dist[i], self._progress_t[i] = ref, dist, t
             return False
         if t - self._progress_t[i] > self.params.stall_time_s:
@@ -253,15 +267,15 @@ class Avoidance:
         swept straight to the goal, would touch o (to engage), or come within eta of it (to
         stay engaged: hysteresis). A circle counts as its bounding square here.
         """
-        if key[0] == AGENT:
-            # Choice: a neighbour sitting on i's goal is never gone round; it has to move.
-            if self._point_distance(self.goal[i], key, shape) <= self.alpha[i]:
-                return False
+        # Choice: a neighbour sitting on i's goal is never gone round; it has to move.
+        if key[0] == AGENT and self._point_distance(self.goal[i], key, shape) <= self.alpha[i]:
+            return False
         if key[0] == CIRCLE:
             shape = (shape[0], shape[1], 0.0, 2 * shape[2], 2 * shape[2])
         d = self.goal[i] - q[i, :2]
-        sep = sweep_separation(q[i, 0], q[i, 1], q[i, 2], self.length[i], self.width[i],
-                               d[0], d[1], *shape)
+        sep = sweep_separation(
+            q[i, 0], q[i, 1], q[i, 2], self.length[i], self.width[i], d[0], d[1], *shape
+        )
         return sep <= (0.0 if for_engaging else self.params.eta_m)
 
     def _engage(self, i, key, shape, t, q, qf, formation_heading):
@@ -296,8 +310,7 @@ class Avoidance:
         shift = max(0.0, self.alpha[i] - float(pr.dist))
         self.frame_origin[i] = q[i, :2].copy()
         self.frozen_heading[i] = formation_heading[i]
-        self.engaged[i][key] = Engagement(key[0], key[1], t, 0, 0,
-                                          room=q[i, :2] + shift * n)
+        self.engaged[i][key] = Engagement(key[0], key[1], t, 0, 0, room=q[i, :2] + shift * n)
 
     def _first_vertex(self, i, eng, shape, origin, phi_e) -> int:
         """Line 40 for a new engagement, made safe to drive to in a straight line."""
@@ -315,8 +328,12 @@ class Avoidance:
         step_back = 1 if eng.sigma > 0 else -1
         for _ in range(len(wp) - 1):
             crossing = segment_rect_distance(
-                np.asarray(origin[0]), np.asarray(origin[1]),
-                np.asarray(wp[k, 0]), np.asarray(wp[k, 1]), *shape)
+                np.asarray(origin[0]),
+                np.asarray(origin[1]),
+                np.asarray(wp[k, 0]),
+                np.asarray(wp[k, 1]),
+                *shape,
+            )
             if crossing > 0:
                 break
             k = (k + step_back) % len(wp)

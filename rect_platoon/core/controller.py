@@ -64,8 +64,9 @@ class FormationController:
         self.params = params
         self.agents = agents
         self.formation = formation
-        self.avoidance = Avoidance(agents.n, params, agents.half_diagonal_m, agents.length_m,
-                                   agents.width_m)
+        self.avoidance = Avoidance(
+            agents.n, params, agents.half_diagonal_m, agents.length_m, agents.width_m
+        )
         i, j = np.triu_indices(agents.n, k=1)
         self._pairs = (i, j)
 
@@ -87,8 +88,18 @@ class FormationController:
             keep = sees_ij | sees_ji
             i, j, sees_ij, sees_ji = i[keep], j[keep], sees_ij[keep], sees_ji[keep]
             if i.size:
-                pd = rect_rect_distance(q[i, 0], q[i, 1], q[i, 2], ag.length_m[i], ag.width_m[i],
-                                        q[j, 0], q[j, 1], q[j, 2], ag.length_m[j], ag.width_m[j])
+                pd = rect_rect_distance(
+                    q[i, 0],
+                    q[i, 1],
+                    q[i, 2],
+                    ag.length_m[i],
+                    ag.width_m[i],
+                    q[j, 0],
+                    q[j, 1],
+                    q[j, 2],
+                    ag.length_m[j],
+                    ag.width_m[j],
+                )
                 _, dbeta = repulsion(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
                 # [29]: beta_ij enters phi once; each agent descends it w.r.t. its own pose
                 np.add.at(grad, i[sees_ij], (dbeta[:, None] * pd.grad_i)[sees_ij])
@@ -109,20 +120,23 @@ class FormationController:
                 seen = point_rect(q[ai, 0], q[ai, 1], *o.T).dist <= ag.sensing_range_m[ai]
                 ai, ok = ai[seen], ok[seen]
                 o = arr[ok]
-                od = rect_rect_distance(q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai],
-                                        ag.width_m[ai], *o.T)
+                od = rect_rect_distance(
+                    q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai], ag.width_m[ai], *o.T
+                )
             else:
                 o = arr[ok]
                 centre_gap = np.hypot(q[ai, 0] - o[:, 0], q[ai, 1] - o[:, 1]) - o[:, 2]
                 seen = centre_gap <= ag.sensing_range_m[ai]
                 ai, ok = ai[seen], ok[seen]
                 o = arr[ok]
-                od = rect_circle_distance(q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai],
-                                          ag.width_m[ai], *o.T)
+                od = rect_circle_distance(
+                    q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai], ag.width_m[ai], *o.T
+                )
             if not ai.size:
                 continue
-            _, dtheta = repulsion(od.dist, p.k_obstacle, p.a_obstacle, p.b_obstacle,
-                                  p.smooth_order)  # [32]
+            _, dtheta = repulsion(
+                od.dist, p.k_obstacle, p.a_obstacle, p.b_obstacle, p.smooth_order
+            )  # [32]
             np.add.at(grad, ai, dtheta[:, None] * od.grad_i)
             np.minimum.at(clearance, ai, od.dist)
             close = od.dist < p.mu_obstacle_m
@@ -132,8 +146,9 @@ class FormationController:
         reach = np.hypot(ahead[:, 0], ahead[:, 1])
         cap = self.avoidance.alpha / np.maximum(reach, 1e-12)
         goal = q_f[:, :2] + ahead * np.minimum(1.0, cap)[:, None]
-        rho, mode = self.avoidance.update(t, q, q_f, goal, ag, obstacles, close_pairs,
-                                          close_obstacles, q_f[:, 2])
+        rho, mode = self.avoidance.update(
+            t, q, q_f, goal, ag, obstacles, close_pairs, close_obstacles, q_f[:, 2]
+        )
         target = self.avoidance.target
         tracking = np.isnan(target[:, 0])
         q_ref = q_f.copy()
@@ -209,4 +224,4 @@ class FormationController:
         self.avoidance.forget_agent(index)
 
 
-__all__ = ["Command", "FormationController", "AGENT", "TRACKING"]
+__all__ = ["AGENT", "TRACKING", "Command", "FormationController"]

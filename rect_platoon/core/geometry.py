@@ -168,7 +168,9 @@ def rect_circle_distance(xi, yi, phii, bi, ai, cx, cy, r) -> PairDistance:
     Negative where they overlap (the circle's centre inside the rectangle gives -r).
     ``grad_j`` is the gradient w.r.t. the circle's centre (its phi entry is 0).
     """
-    args = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (xi, yi, phii, bi, ai, cx, cy, r)))
+    args = np.broadcast_arrays(
+        *(np.asarray(v, dtype=float) for v in (xi, yi, phii, bi, ai, cx, cy, r))
+    )
     xi, yi, phii, bi, ai, cx, cy, r = args
     pr = point_rect(cx, cy, xi, yi, phii, bi, ai)
     nx, ny = -pr.nx, -pr.ny  # from the circle towards the rectangle
@@ -197,15 +199,20 @@ def segment_rect_distance(p0x, p0y, p1x, p1y, x, y, phi, length, width):
     segment crosses an edge.
     """
     p0x, p0y, p1x, p1y, x, y, phi, length, width = np.broadcast_arrays(
-        *(np.asarray(v, dtype=float) for v in (p0x, p0y, p1x, p1y, x, y, phi, length, width)))
+        *(np.asarray(v, dtype=float) for v in (p0x, p0y, p1x, p1y, x, y, phi, length, width))
+    )
     d0 = point_rect(p0x, p0y, x, y, phi, length, width).dist
     d1 = point_rect(p1x, p1y, x, y, phi, length, width).dist
     best = np.minimum(d0, d1)
     v = vertices(x, y, phi, length, width)
     sx, sy = (p1x - p0x)[..., None], (p1y - p0y)[..., None]
     ss = sx * sx + sy * sy
-    t = np.clip(((v[..., 0] - p0x[..., None]) * sx + (v[..., 1] - p0y[..., None]) * sy)
-                / np.where(ss > 0, ss, 1.0), 0.0, 1.0)
+    t = np.clip(
+        ((v[..., 0] - p0x[..., None]) * sx + (v[..., 1] - p0y[..., None]) * sy)
+        / np.where(ss > 0, ss, 1.0),
+        0.0,
+        1.0,
+    )
     dv = np.hypot(p0x[..., None] + t * sx - v[..., 0], p0y[..., None] + t * sy - v[..., 1])
     best = np.minimum(best, dv.min(axis=-1))
     # crossing: the segment, seen in the body frame, intersects the box (slab test)

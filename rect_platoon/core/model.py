@@ -62,25 +62,46 @@ class ControlParams:
     min_substep_s: float = 1e-3
 
     def __post_init__(self):
-        for name in ("c1", "k1", "c2", "k2", "k_agent", "k_obstacle", "b_agent", "b_obstacle",
-                     "mu_m", "mu_obstacle_m", "eps_m", "eta_m", "max_substep_s",
-                     "min_substep_s", "stall_time_s", "lookahead_s", "stuck_distance_m"):
+        for name in (
+            "c1",
+            "k1",
+            "c2",
+            "k2",
+            "k_agent",
+            "k_obstacle",
+            "b_agent",
+            "b_obstacle",
+            "mu_m",
+            "mu_obstacle_m",
+            "eps_m",
+            "eta_m",
+            "max_substep_s",
+            "min_substep_s",
+            "stall_time_s",
+            "lookahead_s",
+            "stuck_distance_m",
+        ):
             _positive(name, getattr(self, name))
         for name in ("a_agent", "a_obstacle"):
             _positive(name, getattr(self, name), strict=False)
         if self.a_agent >= self.b_agent:
             raise ValueError(f"a_agent: expected a_agent < b_agent [30], got {self.a_agent}")
         if self.a_obstacle >= self.b_obstacle:
-            raise ValueError(f"a_obstacle: expected a_obstacle < b_obstacle [33], got {self.a_obstacle}")
+            raise ValueError(
+                f"a_obstacle: expected a_obstacle < b_obstacle [33], got {self.a_obstacle}"
+            )
         if not isinstance(self.smooth_order, int) or self.smooth_order < 1:
             raise ValueError(f"smooth_order: expected an integer >= 1, got {self.smooth_order}")
         if self.yield_rule not in ("strict", "paper"):
             raise ValueError(f"yield_rule: expected 'strict' or 'paper', got {self.yield_rule!r}")
         if self.agent_engagement not in ("stuck", "distance"):
-            raise ValueError("agent_engagement: expected 'stuck' or 'distance', got "
-                             f"{self.agent_engagement!r}")
+            raise ValueError(
+                f"agent_engagement: expected 'stuck' or 'distance', got {self.agent_engagement!r}"
+            )
         if not 0 < self.guard_fraction < 1:
-            raise ValueError(f"guard_fraction: expected a number in (0, 1), got {self.guard_fraction}")
+            raise ValueError(
+                f"guard_fraction: expected a number in (0, 1), got {self.guard_fraction}"
+            )
         if self.min_substep_s > self.max_substep_s:
             raise ValueError("min_substep_s: expected at most max_substep_s")
 
@@ -109,8 +130,14 @@ class Agents:
 
     def __post_init__(self):
         n = np.asarray(self.length_m).size
-        for name in ("length_m", "width_m", "comm_range_m", "sensing_range_m",
-                     "max_speed_mps", "max_turn_rate_radps"):
+        for name in (
+            "length_m",
+            "width_m",
+            "comm_range_m",
+            "sensing_range_m",
+            "max_speed_mps",
+            "max_turn_rate_radps",
+        ):
             object.__setattr__(self, name, _per_agent(name, getattr(self, name), n))
             _positive(name, getattr(self, name))
 
@@ -129,12 +156,16 @@ class Agents:
         need_nu = r + params.mu_obstacle_m
         if np.any(self.comm_range_m <= need_r):
             i = int(np.argmax(self.comm_range_m <= need_r))
-            raise ValueError(f"comm_range_m: agent {i} needs more than {need_r[i]:.3f} m "
-                             f"(two half-diagonals plus mu_m), got {self.comm_range_m[i]}")
+            raise ValueError(
+                f"comm_range_m: agent {i} needs more than {need_r[i]:.3f} m "
+                f"(two half-diagonals plus mu_m), got {self.comm_range_m[i]}"
+            )
         if np.any(self.sensing_range_m <= need_nu):
             i = int(np.argmax(self.sensing_range_m <= need_nu))
-            raise ValueError(f"sensing_range_m: agent {i} needs more than {need_nu[i]:.3f} m "
-                             f"(half-diagonal plus mu_obstacle_m), got {self.sensing_range_m[i]}")
+            raise ValueError(
+                f"sensing_range_m: agent {i} needs more than {need_nu[i]:.3f} m "
+                f"(half-diagonal plus mu_obstacle_m), got {self.sensing_range_m[i]}"
+            )
 
 
 @dataclass(frozen=True)
