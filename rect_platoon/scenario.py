@@ -5,7 +5,8 @@ Every parameter of FORMULAS.md is settable; an unknown key, a wrong type or a ba
 
 ``[scenario]`` name, duration_s, step_s, seed, record_every (steps between recorded rows).
 ``[agents]`` count, length_m, width_m, comm_range_m, sensing_range_m, max_speed_mps,
-max_turn_rate_radps, initial ("paper", "circle" or "explicit"), initial_radius_m (circle),
+max_turn_rate_radps (each one number, or a list with one per agent: a mixed fleet),
+initial ("paper", "circle" or "explicit"), initial_radius_m (circle),
 poses (explicit: one [x_m, y_m, heading_rad] per agent).
 ``[formation]`` kind and the fields of :class:`rect_platoon.core.formations.Formation`
 (kind "antipodal": each agent's reference is the point opposite its start, through the origin).
@@ -17,7 +18,6 @@ poses (explicit: one [x_m, y_m, heading_rad] per agent).
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,14 +40,21 @@ _SCENARIO_KEYS = {
     "seed": int,
     "record_every": int,
 }
+
+
+class _PerAgent:
+    """Marks a field given as one number for every agent or a list of one per agent."""
+
+
+PER_AGENT = _PerAgent
 _AGENT_KEYS = {
     "count": int,
-    "length_m": float,
-    "width_m": float,
-    "comm_range_m": float,
-    "sensing_range_m": float,
-    "max_speed_mps": float,
-    "max_turn_rate_radps": float,
+    "length_m": PER_AGENT,
+    "width_m": PER_AGENT,
+    "comm_range_m": PER_AGENT,
+    "sensing_range_m": PER_AGENT,
+    "max_speed_mps": PER_AGENT,
+    "max_turn_rate_radps": PER_AGENT,
     "initial": str,
     "initial_radius_m": float,
     "poses": list,
@@ -141,7 +148,16 @@ def _check(path, section, table, keys):
         if key not in keys:
             raise ScenarioError(f"{where}: unknown key (expected one of {', '.join(sorted(keys))})")
         want = keys[key]
-        if want is float:
+        if want is PER_AGENT:
+            items = value if isinstance(value, list) else [value]
+            if not items or any(
+                isinstance(v, bool) or not isinstance(v, (int, float)) for v in items
+            ):
+                raise ScenarioError(
+                    f"{where}: expected a number or a list of one number per agent, got {value!r}"
+                )
+            value = [float(v) for v in items] if isinstance(value, list) else float(value)
+        elif want is float:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ScenarioError(f"{where}: expected a number, got {value!r}")
             value = float(value)
@@ -174,13 +190,10 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
     fo = _check(path, "formation", raw.get("formation", {}), _FORMATION_KEYS)
     co = _check(path, "controller", raw.get("controller", {}), _CONTROLLER_KEYS)
 
-    def positive(section, table, key, default=None, allow_zero=False):
+    def positive(section, table, key, default=None):
         v = table.get(key, default)
-        if (
-            v is None
-            or not (v > 0 or (allow_zero and v == 0))
-            or (isinstance(v, float) and math.isnan(v))
-        ):
+        bad = v is None or any(not x > 0 for x in (v if isinstance(v, list) else [v]))
+        if bad:
             raise ScenarioError(f"{path}: {section}.{key}: expected a positive number, got {v!r}")
         return v
 
@@ -191,6 +204,11 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
     n = positive("agents", ag, "count", 15)
     length = positive("agents", ag, "length_m", 3.0)
     width = positive("agents", ag, "width_m", 1.0)
+    for key, value in ag.items():
+        if isinstance(value, list) and _AGENT_KEYS[key] is PER_AGENT and len(value) != n:
+            raise ScenarioError(
+                f"{path}: agents.{key}: expected {n} values (agents.count), got {len(value)}"
+            )
     for key in (
         "comm_range_m",
         "sensing_range_m",
@@ -208,8 +226,8 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
 
     try:
         agents = Agents(
-            np.full(n, length),
-            np.full(n, width),
+            np.broadcast_to(np.asarray(length, dtype=float), (n,)),
+            np.broadcast_to(np.asarray(width, dtype=float), (n,)),
             comm_range_m=ag.get("comm_range_m", 10.0),
             sensing_range_m=ag.get("sensing_range_m", 10.0),
             max_speed_mps=ag.get("max_speed_mps", np.inf),

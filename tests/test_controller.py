@@ -173,3 +173,30 @@ def test_speed_and_turn_rate_limits_hold_over_every_step():
         q, t = q2, t + dt
     # and the limits bind: the first agent moved at its limit while far from its goal
     assert speed[0] == pytest.approx(1.5)
+
+
+@pytest.mark.parametrize("step_s", [0.05, 0.5])
+def test_mixed_fleet_column_past_obstacles(step_s, tmp_path):
+    # cars, vans and a bus of their own sizes in a column through a gap between obstacles
+    raw = {
+        "scenario": {"duration_s": 60.0, "step_s": step_s},
+        "agents": {
+            "count": 5,
+            "length_m": [4.5, 3.0, 12.0, 5.5, 4.0],
+            "width_m": [1.8, 1.0, 2.5, 2.1, 1.7],
+            "comm_range_m": 25.0,
+            "sensing_range_m": 25.0,
+            "max_speed_mps": 8.0,
+            "initial": "explicit",
+            "poses": [[0, 0, 0], [-8, 2, 0.2], [-25, -3, 0], [-40, 1, 0], [-50, -2, 0.1]],
+        },
+        "formation": {"kind": "column", "speed_mps": 4.0, "spacing_m": 15.0},
+        "obstacles": [
+            {"kind": "rect", "x_m": 60.0, "y_m": 4.5, "length_m": 10.0, "width_m": 5.0},
+            {"kind": "circle", "x_m": 90.0, "y_m": 0.5, "radius_m": 1.0},
+        ],
+    }
+    summary = run(build(raw, "mixed"), tmp_path).summary
+    aa, ao = min_gaps(tmp_path)
+    assert aa > 0 and ao > 0
+    assert summary["formation_time_s"] is not None
