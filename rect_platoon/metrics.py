@@ -12,36 +12,38 @@ FORMATION_POSITION_TOL_M = 0.5
 FORMATION_HEADING_TOL_RAD = 0.1
 
 
+def pair_gaps(q: np.ndarray, agents: Agents):
+    """Signed gaps of all agent pairs: (i, j, d) with i < j."""
+    i, j = np.triu_indices(agents.n, k=1)
+    L, W = agents.length_m, agents.width_m
+    d = rect_rect_distance(
+        q[i, 0], q[i, 1], q[i, 2], L[i], W[i], q[j, 0], q[j, 1], q[j, 2], L[j], W[j]
+    ).dist
+    return i, j, d
+
+
+def obstacle_gaps(q: np.ndarray, agents: Agents, obstacles: Obstacles):
+    """Signed gaps (n, M + K) of every agent to every rectangle, then every circle, and ids."""
+    cols = [
+        rect_rect_distance(q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m, *o).dist
+        for o in obstacles.rects
+    ]
+    cols += [
+        rect_circle_distance(q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m, *c).dist
+        for c in obstacles.circles
+    ]
+    gaps = np.column_stack(cols) if cols else np.zeros((agents.n, 0))
+    return gaps, obstacles.rect_ids + obstacles.circle_ids
+
+
 def min_gaps(q: np.ndarray, agents: Agents, obstacles: Obstacles):
     """Each agent's least gap to any other agent and to any obstacle (inf where none)."""
-    n = agents.n
-    agent_gap = np.full(n, np.inf)
-    obstacle_gap = np.full(n, np.inf)
-    i, j = np.triu_indices(n, k=1)
-    if i.size:
-        d = rect_rect_distance(
-            q[i, 0],
-            q[i, 1],
-            q[i, 2],
-            agents.length_m[i],
-            agents.width_m[i],
-            q[j, 0],
-            q[j, 1],
-            q[j, 2],
-            agents.length_m[j],
-            agents.width_m[j],
-        ).dist
-        np.minimum.at(agent_gap, i, d)
-        np.minimum.at(agent_gap, j, d)
-    for o in obstacles.rects:
-        d = rect_rect_distance(q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m, *o).dist
-        obstacle_gap = np.minimum(obstacle_gap, d)
-    for c in obstacles.circles:
-        d = rect_circle_distance(
-            q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m, *c
-        ).dist
-        obstacle_gap = np.minimum(obstacle_gap, d)
-    return agent_gap, obstacle_gap
+    agent_gap = np.full(agents.n, np.inf)
+    i, j, d = pair_gaps(q, agents)
+    np.minimum.at(agent_gap, i, d)
+    np.minimum.at(agent_gap, j, d)
+    gaps, _ = obstacle_gaps(q, agents, obstacles)
+    return agent_gap, gaps.min(axis=1, initial=np.inf)
 
 
 def formation_errors(q: np.ndarray, q_form: np.ndarray):

@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from .core.formations import Formation
-from .core.geometry import rect_circle_distance, rect_rect_distance
 from .core.model import Agents, ControlParams, Obstacles
+from .metrics import obstacle_gaps, pair_gaps
 
 
 class ScenarioError(ValueError):
@@ -334,43 +334,18 @@ def _obstacles(path, rows) -> Obstacles:
 
 
 def _check_initial_overlaps(path, q, agents: Agents, obstacles: Obstacles) -> None:
-    n = agents.n
-    i, j = np.triu_indices(n, k=1)
-    if i.size:
-        d = rect_rect_distance(
-            q[i, 0],
-            q[i, 1],
-            q[i, 2],
-            agents.length_m[i],
-            agents.width_m[i],
-            q[j, 0],
-            q[j, 1],
-            q[j, 2],
-            agents.length_m[j],
-            agents.width_m[j],
-        ).dist
-        bad = np.flatnonzero(d <= 0)
-        if bad.size:
-            a, b = i[bad[0]], j[bad[0]]
-            raise ScenarioError(
-                f"{path}: agents.initial: agents {a} and {b} overlap at the start "
-                f"(gap {d[bad[0]]:.3f} m)"
-            )
-    for kind, arr, ids in (
-        ("rect", obstacles.rects, obstacles.rect_ids),
-        ("circle", obstacles.circles, obstacles.circle_ids),
-    ):
-        for k, o in enumerate(arr):
-            if kind == "rect":
-                d = rect_rect_distance(
-                    q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m, *o
-                ).dist
-            else:
-                d = rect_circle_distance(
-                    q[:, 0], q[:, 1], q[:, 2], agents.length_m, agents.width_m, *o
-                ).dist
-            if np.any(d <= 0):
-                a = int(np.argmax(d <= 0))
-                raise ScenarioError(
-                    f"{path}: agents.initial: agent {a} overlaps obstacle {ids[k]} at the start"
-                )
+    i, j, d = pair_gaps(q, agents)
+    bad = np.flatnonzero(d <= 0)
+    if bad.size:
+        k = bad[0]
+        raise ScenarioError(
+            f"{path}: agents.initial: agents {i[k]} and {j[k]} overlap at the start "
+            f"(gap {d[k]:.3f} m)"
+        )
+    gaps, ids = obstacle_gaps(q, agents, obstacles)
+    hit = np.argwhere(gaps <= 0)
+    if hit.size:
+        a, k = hit[0]
+        raise ScenarioError(
+            f"{path}: agents.initial: agent {a} overlaps obstacle {ids[k]} at the start"
+        )

@@ -67,6 +67,11 @@ def _bad(tmp_path, text):
         ("[agents]\ncount = 2\nwidth_m = [1.0, -1.0]\n", "agents.width_m"),
         ("[agents]\ncomm_range_m = 3.0\n", "agents.comm_range_m"),
         ("[formation]\nkind = 'blob'\n", "formation.kind"),
+        (
+            "[agents]\ncount = 1\ninitial = 'explicit'\nposes = [[0, 0, 0]]\n"
+            "[[obstacles]]\nkind = 'circle'\nx_m = 1.0\ny_m = 0.0\nradius_m = 1.0\n",
+            "overlaps obstacle circle0",
+        ),
         ("[scenery]\nx = 1\n", "[scenery]"),
         ("[agents\n", "not valid TOML"),
     ],
