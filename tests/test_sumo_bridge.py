@@ -1,0 +1,83 @@
+"""The SUMO pose conventions, converted and round-tripped through real SUMO (libsumo, traci)."""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rect_platoon.sumo_bridge import (
+    centre_to_front,
+    front_to_centre,
+    heading_rad_to_sumo_angle_deg,
+    read_poses,
+    read_sizes,
+    sumo_angle_deg_to_heading_rad,
+    write_poses,
+)
+
+NET = Path(__file__).resolve().parents[1] / "sumo_nets" / "open_area" / "open_area.net.xml"
+
+
+def test_compass_conventions():
+    # SUMO: 0 = north (+y), 90 = east (+x), clockwise
+    assert sumo_angle_deg_to_heading_rad(90.0) == pytest.approx(0.0)
+    assert sumo_angle_deg_to_heading_rad(0.0) == pytest.approx(np.pi / 2)
+    assert sumo_angle_deg_to_heading_rad(180.0) == pytest.approx(-np.pi / 2)
+    assert heading_rad_to_sumo_angle_deg(np.pi) == pytest.approx(270.0)
+    assert heading_rad_to_sumo_angle_deg(-np.pi / 2) == pytest.approx(180.0)
+
+
+def test_front_and_centre_are_inverse():
+    rng = np.random.default_rng(0)
+    x, y, h, L = (
+        rng.uniform(-50, 50, 100),
+        rng.uniform(-50, 50, 100),
+        rng.uniform(-7, 7, 100),
+        rng.uniform(1, 20, 100),
+    )
+    fx, fy, ang = centre_to_front(x, y, h, L)
+    cx, cy, ch = front_to_centre(fx, fy, ang, L)
+    assert np.allclose(cx, x) and np.allclose(cy, y)
+    assert np.allclose(np.mod(ch - h + np.pi, 2 * np.pi) - np.pi, 0.0)
+    # the front lies half a length ahead of the centre along the heading
+    assert np.allclose(np.hypot(fx - x, fy - y), L / 2)
+
+
+def _start(conn, label):
+    conn.start(
+        ["sumo", "-n", str(NET), "--no-step-log", "--no-warnings", "--step-length", "0.1"],
+        **({"label": label} if label else {}),
+    )
+    conn.route.add("r", ["WE"])
+    conn.vehicletype.copy("DEFAULT_VEHTYPE", "agent")
+    conn.vehicletype.setLength("agent", 3.0)
+    conn.vehicletype.setWidth("agent", 1.0)
+    for k in range(3):
+        conn.vehicle.add(f"a{k}", "r", typeID="agent", departPos=str(20 + 10 * k))
+    conn.simulationStep()  # depart onto the lane first (placing off-road earlier crashes SUMO)
+
+
+@pytest.mark.parametrize("api", ["libsumo", "traci"])
+def test_pose_round_trip_through_sumo(api):
+    conn = importlib.import_module(api)  # both come with the test extras: no skipping
+    _start(conn, "roundtrip" if api == "traci" else None)
+    try:
+        ids = ["a0", "a1", "a2"]
+        length, width = read_sizes(conn, ids)
+        assert np.allclose(length, 3.0) and np.allclose(width, 1.0)
+        # on the road, off the road (y = 80 is outside the 100 m wide lane), any heading
+        q = np.array([[10.0, 5.0, 0.3], [-30.0, 80.0, 2.5], [60.0, -12.0, -1.9]])
+        for _ in range(3):  # moved every step: off-road vehicles vanish otherwise
+            write_poses(conn, ids, q, length)
+            conn.simulationStep()
+            back = read_poses(conn, ids)
+            assert np.allclose(back[:, :2], q[:, :2], atol=1e-6)
+            assert np.allclose(
+                np.mod(back[:, 2] - q[:, 2] + np.pi, 2 * np.pi) - np.pi, 0, atol=1e-6
+            )
+            q = q + np.array([0.5, 0.2, 0.05])
+    finally:
+        conn.close()
