@@ -93,6 +93,7 @@ def run(scenario: Scenario, out_dir, quiet: bool = True) -> RunResult:
         for done in range(1, steps + 1):
             dt = min(scenario.step_s, scenario.duration_s - t)
             q, _, ns = controller.step(t, q, dt, obstacles)
+            obstacles = obstacles.advanced(dt)
             substeps += ns
             t = done * scenario.step_s if done < steps else scenario.duration_s
             # the record at time t shows the pose at t against the references at t

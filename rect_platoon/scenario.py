@@ -12,7 +12,7 @@ poses (explicit: one [x_m, y_m, heading_rad] per agent).
 (kind "antipodal": each agent's reference is the point opposite its start, through the origin).
 ``[controller]`` the fields of :class:`rect_platoon.core.model.ControlParams`.
 ``[[obstacles]]`` kind "rect" (x_m, y_m, heading_rad, length_m, width_m) or "circle"
-(x_m, y_m, radius_m), optional id.
+(x_m, y_m, radius_m), optional id, optional vx_mps, vy_mps (a constant velocity).
 """
 
 from __future__ import annotations
@@ -68,9 +68,20 @@ _OBSTACLE_KEYS = {
         "heading_rad": float,
         "length_m": float,
         "width_m": float,
+        "vx_mps": float,
+        "vy_mps": float,
     },
-    "circle": {"kind": str, "id": str, "x_m": float, "y_m": float, "radius_m": float},
+    "circle": {
+        "kind": str,
+        "id": str,
+        "x_m": float,
+        "y_m": float,
+        "radius_m": float,
+        "vx_mps": float,
+        "vy_mps": float,
+    },
 }
+_OPTIONAL_OBSTACLE_KEYS = ("kind", "id", "heading_rad", "vx_mps", "vy_mps")
 _SECTIONS = ("scenario", "agents", "formation", "controller", "obstacles")
 
 
@@ -299,6 +310,7 @@ def _obstacles(path, rows) -> Obstacles:
     if not isinstance(rows, list):
         raise ScenarioError(f"{path}: obstacles: expected an array of tables [[obstacles]]")
     rects, circles, rect_ids, circle_ids = [], [], [], []
+    velocity = {"rect": [], "circle": []}
     for k, row in enumerate(rows):
         where = f"obstacles[{k}]"
         if not isinstance(row, dict):
@@ -307,7 +319,7 @@ def _obstacles(path, rows) -> Obstacles:
         if kind not in _OBSTACLE_KEYS:
             raise ScenarioError(f"{path}: {where}.kind: expected 'rect' or 'circle', got {kind!r}")
         o = _check(path, where, row, _OBSTACLE_KEYS[kind])
-        need = [key for key in _OBSTACLE_KEYS[kind] if key not in ("kind", "id", "heading_rad")]
+        need = [key for key in _OBSTACLE_KEYS[kind] if key not in _OPTIONAL_OBSTACLE_KEYS]
         for key in need:
             if key not in o:
                 raise ScenarioError(f"{path}: {where}.{key}: missing")
@@ -317,6 +329,7 @@ def _obstacles(path, rows) -> Obstacles:
                     f"{path}: {where}.{key}: expected a positive number, got {o[key]!r}"
                 )
         oid = o.get("id", f"{kind}{k}")
+        velocity[kind].append([o.get("vx_mps", 0.0), o.get("vy_mps", 0.0)])
         if kind == "rect":
             rects.append(
                 [o["x_m"], o["y_m"], o.get("heading_rad", 0.0), o["length_m"], o["width_m"]]
@@ -330,6 +343,8 @@ def _obstacles(path, rows) -> Obstacles:
         np.array(circles).reshape(-1, 3),
         tuple(rect_ids),
         tuple(circle_ids),
+        rect_velocity=np.array(velocity["rect"]).reshape(-1, 2),
+        circle_velocity=np.array(velocity["circle"]).reshape(-1, 2),
     )
 
 

@@ -200,3 +200,63 @@ def test_mixed_fleet_column_past_obstacles(step_s, tmp_path):
     aa, ao = min_gaps(tmp_path)
     assert aa > 0 and ao > 0
     assert summary["formation_time_s"] is not None
+
+
+@pytest.mark.parametrize("step_s", [0.05, 0.2, 0.5])
+def test_moving_obstacles_never_touch_an_agent(step_s, tmp_path):
+    # a standing line abreast; a car-sized box drives through it along x at 12 m/s and a
+    # pedestrian-sized circle crosses it along y at 4 m/s
+    raw = {
+        "scenario": {"duration_s": 40.0, "step_s": step_s},
+        "agents": {
+            "count": 5,
+            "initial": "explicit",
+            "poses": [[0.0, 4.0 * k, 0.0] for k in range(5)],
+        },
+        "formation": {
+            "kind": "points",
+            "points": [[0.0, 4.0 * k, 0.0] for k in range(5)],
+        },
+        "obstacles": [
+            {
+                "kind": "rect",
+                "x_m": -30.0,
+                "y_m": 4.0,
+                "length_m": 4.5,
+                "width_m": 1.8,
+                "vx_mps": 12.0,
+            },
+            {"kind": "circle", "x_m": 1.0, "y_m": -20.0, "radius_m": 0.3, "vy_mps": 4.0},
+        ],
+    }
+    summary = run(build(raw, "moving"), tmp_path).summary
+    aa, ao = min_gaps(tmp_path)
+    assert aa > 0 and ao > 0
+    # the obstacles did pass through (recorded where they were) ...
+    import pandas as pd
+
+    ob = pd.read_csv(tmp_path / "obstacles.csv")
+    assert ob[ob.kind == "rect"].x_m.max() == pytest.approx(-30.0 + 12.0 * 40.0)
+    # ... and the agents are back on their points afterwards
+    assert summary["final_max_position_error_m"] < 0.05
+
+
+def test_fast_obstacle_shortens_the_substep():
+    # an agent at rest, a circle coming at it along its axis at 20 m/s: with 0.05 s sub-steps
+    # the circle would jump 1 m at a time, from a gap of 1 m straight into the agent before
+    # any repulsion acts; the guard shortens the sub-step so that the agent gets away
+    f = Formation("points", 1, points=((0.0, 0.0, 0.0),))
+    c = controller(1, f)
+    q = np.array([[0.0, 0.0, 0.0]])
+    obstacles = Obstacles(circles=[[-20.0, 0.0, 0.5]], circle_velocity=[[20.0, 0.0]])
+    t, dt, least, moved = 0.0, 0.05, np.inf, 0.0
+    for _ in range(40):
+        q, cmd, substeps = c.step(t, q, dt, obstacles)
+        obstacles, t = obstacles.advanced(dt), t + dt
+        cx, cy, cr = obstacles.circles[0]
+        agent = shapely.Polygon(corners(*q[0], 3.0, 1.0))
+        least = min(least, agent.distance(shapely.Point(cx, cy)) - cr)
+        moved = max(moved, float(np.hypot(*q[0, :2])))
+        assert not agent.intersects(shapely.Point(cx, cy).buffer(cr, quad_segs=64))
+    assert least > 0
+    assert moved > 0.1  # it had to move out of the way

@@ -40,7 +40,8 @@ class Command:
     rho (n,); q_ref (n, 3) is q_id, q_formation (n, 3) is q_if; q_ref_dot (n, 3) is qdot_id;
     tracking (n,) marks agents whose q_id is q_if; repulse (n, 3) is -(c1 D, c2 E), the
     velocity the collision and obstacle potentials ask for; clearance_m (n,) is g_i;
-    mode (n,) is tracking / escaping / yielding; u (n, 3) is the commanded velocity [49].
+    mode (n,) is tracking / escaping / yielding; u (n, 3) is the commanded velocity [49];
+    obstacle_time_s (n,) is the longest sub-step agent i's moving obstacles allow.
     """
 
     rho: np.ndarray
@@ -52,6 +53,7 @@ class Command:
     clearance_m: np.ndarray
     mode: np.ndarray
     u: np.ndarray
+    obstacle_time_s: np.ndarray
 
 
 class FormationController:
@@ -111,6 +113,11 @@ class FormationController:
                 close_pairs += [(b, a) for a, b in zip(i[close & sees_ji], j[close & sees_ji])]
 
         close_obstacles: list[tuple[int, str, int]] = []
+        # the longest sub-step each agent allows its moving obstacles, unseen ones included
+        v_max = float(obstacles.speeds_mps.max(initial=0.0))
+        obstacle_time = np.full(n, np.inf)
+        if v_max > 0:
+            obstacle_time[:] = p.guard_fraction * (ag.sensing_range_m - r) / (2 * v_max)
         for kind, arr in ((RECT, obstacles.rects), (CIRCLE, obstacles.circles)):
             if not len(arr):
                 continue
@@ -139,6 +146,15 @@ class FormationController:
             )  # [32]
             np.add.at(grad, ai, dtheta[:, None] * od.grad_i)
             np.minimum.at(clearance, ai, od.dist)
+            vel = obstacles.rect_velocity if kind == RECT else obstacles.circle_velocity
+            v = np.hypot(vel[ok, 0], vel[ok, 1])
+            moving = v > 0
+            # a moving obstacle may close at most guard_fraction / 2 of a gap per sub-step
+            np.minimum.at(
+                obstacle_time,
+                ai[moving],
+                p.guard_fraction * np.maximum(od.dist[moving], 0.0) / (2 * v[moving]),
+            )
             close = od.dist < p.mu_obstacle_m
             close_obstacles += [(a, kind, b) for a, b in zip(ai[close], ok[close])]
 
@@ -165,26 +181,37 @@ class FormationController:
         # [49]. Choice: rho gates the goal term only; a yielding agent still obeys the
         # collision potential, so the agent it yields to can nudge it aside in a crowd.
         u = rho[:, None] * (-gain * err + q_ref_dot) + repulse
-        return Command(rho, q_ref, q_ref_dot, q_f, tracking, repulse, clearance, mode, u)
+        return Command(
+            rho, q_ref, q_ref_dot, q_f, tracking, repulse, clearance, mode, u, obstacle_time
+        )
 
     # ----- the integrator -------------------------------------------------------------------
     def step(self, t: float, q: np.ndarray, dt: float, obstacles: Obstacles):
-        """Advance the closed loop from t to t + dt; returns (q, last Command, sub-steps)."""
+        """Advance the closed loop from t to t + dt; returns (q, last Command, sub-steps).
+
+        ``obstacles`` are the obstacles at t; moving ones are moved at their velocity within
+        the step (the caller moves them, or SUMO does, for the next step).
+        """
         p, ag = self.params, self.agents
         q = np.array(q, dtype=float)
         r = ag.half_diagonal_m
         gain = np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
+        start = t
         end = t + dt
         substeps = 0
         cmd = None
         while end - t > 1e-12:
-            cmd = self.command(t, q, obstacles)
+            cmd = self.command(t, q, obstacles.advanced(t - start))
             bound = p.guard_fraction * cmd.clearance_m / 2
             speed = np.hypot(cmd.u[:, 0], cmd.u[:, 1]) + np.abs(cmd.u[:, 2]) * r
             moving = speed > 0
             h = min(end - t, p.max_substep_s)
             if moving.any():
                 h = min(h, max(p.min_substep_s, float(np.min(bound[moving] / speed[moving]))))
+            # moving obstacles: each closes at most f g / 2 of any gap in the sub-step. Below
+            # min_substep_s this is not guaranteed: an obstacle that drives into an agent
+            # faster than the agent can get away from it collides (as in traffic).
+            h = min(h, max(p.min_substep_s, float(cmd.obstacle_time_s.min())))
             h = min(h, end - t)
             dq = self._displacement(t, h, q, cmd, gain)
             # per-agent speed and turn-rate limits

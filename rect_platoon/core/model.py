@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -176,6 +177,9 @@ class Obstacles:
     ``circles``: (K, 3) rows of x_m, y_m, radius_m.
     ``rect_ids``/``circle_ids`` name them; ``*_sources`` say where each came from
     (scenario, parked, vehicle, pedestrian, polygon).
+    ``rect_velocity``/``circle_velocity``: (M, 2) / (K, 2) vx_mps, vy_mps (default still).
+    Within a step an obstacle is taken to keep its velocity; the guard bounds the sub-step so
+    that it cannot close more than its share of any gap.
     """
 
     rects: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))
@@ -184,12 +188,20 @@ class Obstacles:
     circle_ids: tuple[str, ...] = ()
     rect_sources: tuple[str, ...] = ()
     circle_sources: tuple[str, ...] = ()
+    rect_velocity: np.ndarray | None = None
+    circle_velocity: np.ndarray | None = None
 
     def __post_init__(self):
         rects = np.asarray(self.rects, dtype=float).reshape(-1, 5)
         circles = np.asarray(self.circles, dtype=float).reshape(-1, 3)
         object.__setattr__(self, "rects", rects)
         object.__setattr__(self, "circles", circles)
+        for name, arr in (("rect_velocity", rects), ("circle_velocity", circles)):
+            v = getattr(self, name)
+            v = np.zeros((len(arr), 2)) if v is None else np.asarray(v, dtype=float)
+            if v.shape != (len(arr), 2) or not np.all(np.isfinite(v)):
+                raise ValueError(f"{name}: expected {len(arr)} finite rows of (vx_mps, vy_mps)")
+            object.__setattr__(self, name, v)
         if not self.rect_ids:
             object.__setattr__(self, "rect_ids", tuple(f"rect{k}" for k in range(len(rects))))
         if not self.circle_ids:
@@ -202,3 +214,17 @@ class Obstacles:
             raise ValueError("rects: expected positive length_m and width_m")
         if len(circles) and np.any(circles[:, 2] <= 0):
             raise ValueError("circles: expected positive radius_m")
+
+    @property
+    def speeds_mps(self) -> np.ndarray:
+        """Speeds of the rectangles, then of the circles."""
+        return np.hypot(*np.vstack([self.rect_velocity, self.circle_velocity]).T)
+
+    def advanced(self, dt_s: float) -> "Obstacles":
+        """The same obstacles dt_s later, each moved at its velocity."""
+        if not self.speeds_mps.any():
+            return self
+        rects, circles = self.rects.copy(), self.circles.copy()
+        rects[:, :2] += dt_s * self.rect_velocity
+        circles[:, :2] += dt_s * self.circle_velocity
+        return dataclasses.replace(self, rects=rects, circles=circles)
