@@ -14,9 +14,10 @@ the README):
   engages a neighbour whose gap is below mu_m only once it is stuck: it is farther than
   stuck_distance_m (position error plus half-diagonal times heading error) from its formation
   reference and has not come 5 cm closer for stall_time_s. If the neighbour is in its way it
-  goes round it; if not (two agents turning into each other), it backs off from it far enough
-  to turn (a one-point escape, "make room"). A neighbour sitting on i's goal is never gone
-  round: it has to move. ``agent_engagement = "distance"`` restores the paper's rule.
+  goes round it; if not (two agents turning into each other), it moves to the nearest spot
+  where it fits turned to its heading reference (a one-point escape, "make room"). A
+  neighbour sitting on i's goal is never gone round: it has to move.
+  ``agent_engagement = "distance"`` restores the paper's rule.
 * Yielding (lines 14-17, 35). An agent stands still (rho = 0) while a higher-priority agent
   (smaller index) goes round it; with ``yield_rule = "paper"`` not while it is engaged with
   two or more agents.
@@ -44,6 +45,8 @@ import numpy as np
 
 from .geometry import (
     point_rect,
+    rect_circle_distance,
+    rect_rect_distance,
     segment_point_distance,
     segment_rect_distance,
     sweep_separation,
@@ -180,8 +183,8 @@ class Avoidance:
                 self._engage(i, key, shape, t, q, qf, formation_heading)
             elif key[0] == AGENT and stuck[i]:
                 # stuck beside a neighbour that is not in the way: the two are turning into
-                # each other. Back off from it far enough to turn freely, then carry on.
-                self._make_room(i, key, shape, t, q, formation_heading)
+                # each other. Move to where the agent fits turned, then carry on.
+                self._make_room(i, key, t, q, qf, agents, obstacles, formation_heading)
 
         for i in range(self.n):
             eng = self.engaged[i]
@@ -299,18 +302,59 @@ class Avoidance:
             eng.waypoint = self._first_vertex(i, eng, shape, origin, phi_e)
         self.engaged[i][key] = eng
 
-    def _make_room(self, i, key, shape, t, q, formation_heading):
-        """Choice: the escape point of a turning conflict (the paper has none): straight away
-        from the neighbour until its rectangle is eta beyond the agent's half-diagonal."""
-        pr = point_rect(q[i, 0], q[i, 1], *shape)
-        n = np.array([float(pr.nx), float(pr.ny)])
-        if not n.any():  # centre on the other's outline: away from its centre
-            n = q[i, :2] - np.asarray(shape[:2], dtype=float)
-            n = n / max(np.hypot(*n), 1e-12)
-        shift = max(0.0, self.alpha[i] - float(pr.dist))
-        self.frame_origin[i] = q[i, :2].copy()
+    def _make_room(self, i, key, t, q, qf, agents, obstacles, formation_heading):
+        """Choice: the escape point of a turning conflict (the paper has none).
+
+        The nearest point (rings of 0.25 m to 3 m round the agent, 16 directions; on the ring
+        the one nearest its formation point) where the agent's rectangle, turned to phi_if,
+        keeps eta / 2 from every agent and obstacle it sees: it goes there, turns, and tracks
+        its formation again. If no such point is near, nothing is engaged.
+        """
+        p = q[i, :2]
+        ang = np.arange(16) * np.pi / 8
+        ring = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+        others = [
+            k
+            for k in range(self.n)
+            if k != i and np.hypot(*(q[k, :2] - p)) <= agents.comm_range_m[i]
+        ]
+        h = qf[i, 2]
+        room = None
+        for radius in (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0):
+            cand = p + radius * ring
+            clear = np.full(len(cand), np.inf)
+            L, W = self.length[i], self.width[i]
+            for k in others:
+                d = rect_rect_distance(
+                    cand[:, 0],
+                    cand[:, 1],
+                    h,
+                    L,
+                    W,
+                    q[k, 0],
+                    q[k, 1],
+                    q[k, 2],
+                    agents.length_m[k],
+                    agents.width_m[k],
+                ).dist
+                clear = np.minimum(clear, d)
+            for o in obstacles.rects:
+                d = rect_rect_distance(cand[:, 0], cand[:, 1], h, L, W, *o).dist
+                clear = np.minimum(clear, d)
+            for c in obstacles.circles:
+                d = rect_circle_distance(cand[:, 0], cand[:, 1], h, L, W, *c).dist
+                clear = np.minimum(clear, d)
+            ok = clear >= self.params.eta_m / 2
+            if ok.any():
+                dgoal = np.hypot(*(cand - qf[i, :2]).T)
+                dgoal[~ok] = np.inf
+                room = cand[int(np.argmin(dgoal))]
+                break
+        if room is None:
+            return
+        self.frame_origin[i] = p.copy()
         self.frozen_heading[i] = formation_heading[i]
-        self.engaged[i][key] = Engagement(key[0], key[1], t, 0, 0, room=q[i, :2] + shift * n)
+        self.engaged[i][key] = Engagement(key[0], key[1], t, 0, 0, room=room)
 
     def _first_vertex(self, i, eng, shape, origin, phi_e) -> int:
         """Line 40 for a new engagement, made safe to drive to in a straight line."""
