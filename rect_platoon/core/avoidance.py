@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .geometry import (
+    half_diagonal,
     point_rect,
     rect_circle_distance,
     rect_rect_distance,
@@ -88,13 +89,13 @@ def to_frame(points, origin, phi_e):
 class Avoidance:
     """The bookkeeping of Algorithm 1 for all agents; touches only engaged pairs."""
 
-    def __init__(self, n: int, params, half_diag_m: np.ndarray, length_m, width_m):
+    def __init__(self, n: int, params, length_m, width_m):
         self.n = n
         self.params = params
-        self.alpha = half_diag_m + params.eta_m  # [66]
-        self.half_diag = half_diag_m
         self.length = np.asarray(length_m, dtype=float)
         self.width = np.asarray(width_m, dtype=float)
+        self.half_diag = half_diagonal(self.length, self.width)
+        self.alpha = self.half_diag + params.eta_m  # [66]
         self.engaged: list[dict[tuple[str, int], Engagement]] = [{} for _ in range(n)]
         self.frame_origin = np.zeros((n, 2))
         self.frozen_heading = np.zeros(n)
@@ -179,8 +180,8 @@ class Avoidance:
             ):
                 continue
             shape = self._shape(key, q, agents, obstacles)
-            if self._blocks(i, key, shape, q, qf, for_engaging=True):
-                self._engage(i, key, shape, t, q, qf, formation_heading)
+            if self._blocks(i, key, shape, q, for_engaging=True):
+                self._engage(i, key, shape, t, q, formation_heading)
             elif key[0] == AGENT and stuck[i]:
                 # stuck beside a neighbour that is not in the way: the two are turning into
                 # each other. Move to where the agent fits turned, then carry on.
@@ -193,9 +194,7 @@ class Avoidance:
             # line 31: release what no longer stands in the way
             for key in list(eng):
                 shape = self._shape(key, q, agents, obstacles)
-                if eng[key].room is None and not self._blocks(
-                    i, key, shape, q, qf, for_engaging=False
-                ):
+                if eng[key].room is None and not self._blocks(i, key, shape, q, for_engaging=False):
                     del eng[key]
             if not eng:
                 self.target[i] = np.nan
@@ -203,7 +202,7 @@ class Avoidance:
                 continue
             key = self._target_key[i]
             if key not in eng:  # nothing followed yet, or what was followed is released
-                self._choose_target(i, q, qf, agents, obstacles)
+                self._choose_target(i, q, agents, obstacles)
                 key = self._target_key[i]
             e = eng[key]
             shape = self._shape(key, q, agents, obstacles)
@@ -233,7 +232,7 @@ class Avoidance:
                 self.frame_origin[i] = q[i, :2]
                 self.frozen_heading[i] = formation_heading[i]
                 if eng:
-                    self._choose_target(i, q, qf, agents, obstacles)
+                    self._choose_target(i, q, agents, obstacles)
                 else:
                     self.target[i] = np.nan
                     self._target_key[i] = None
@@ -263,7 +262,7 @@ class Avoidance:
             return True
         return False
 
-    def _blocks(self, i, key, shape, q, qf, for_engaging):
+    def _blocks(self, i, key, shape, q, for_engaging):
         """Does object ``key`` stand in agent i's way to its goal?
 
         Choice for the paper's d(O_i O_if, O_j) > mu~ (line 31): the agent's own rectangle,
@@ -281,7 +280,7 @@ class Avoidance:
         )
         return sep <= (0.0 if for_engaging else self.params.eta_m)
 
-    def _engage(self, i, key, shape, t, q, qf, formation_heading):
+    def _engage(self, i, key, shape, t, q, formation_heading):
         """Record t_io (line 5), rebuild the frame at p_i(t_e), t_e = t_io, pick a side."""
         origin = q[i, :2].copy()
         phi_e = escape_frame_angle(origin, self.goal[i])
@@ -383,7 +382,7 @@ class Avoidance:
             k = (k + step_back) % len(wp)
         return k
 
-    def _choose_target(self, i, q, qf, agents, obstacles):
+    def _choose_target(self, i, q, agents, obstacles):
         """Lines 39-41: the current vertex with the least |x^e| over i's engagements."""
         origin = self.frame_origin[i]
         phi_e = escape_frame_angle(origin, self.goal[i])
@@ -420,8 +419,3 @@ class Avoidance:
         mode = np.array([ESCAPING if self.engaged[i] else TRACKING for i in range(n)], dtype=object)
         mode[yielding] = YIELDING
         return rho, mode
-
-    def forget_agent(self, index: int) -> None:
-        """Drop every engagement with agent ``index`` (it left the simulation)."""
-        for eng in self.engaged:
-            eng.pop((AGENT, index), None)

@@ -66,9 +66,7 @@ class FormationController:
         self.params = params
         self.agents = agents
         self.formation = formation
-        self.avoidance = Avoidance(
-            agents.n, params, agents.half_diagonal_m, agents.length_m, agents.width_m
-        )
+        self.avoidance = Avoidance(agents.n, params, agents.length_m, agents.width_m)
         i, j = np.triu_indices(agents.n, k=1)
         self._pairs = (i, j)
 
@@ -243,12 +241,6 @@ class FormationController:
         d_ref[:, 2] = wrap_angle(d_ref[:, 2])
         dq = d_ref - (1.0 - np.exp(-gain * h)) * err
         return cmd.rho[:, None] * dq + h * cmd.repulse
-
-    def reset_agent(self, index: int) -> None:
-        """Forget the avoidance state that involves agent ``index``."""
-        self.avoidance.engaged[index].clear()
-        self.avoidance.target[index] = np.nan
-        self.avoidance.forget_agent(index)
 
 
 __all__ = ["AGENT", "TRACKING", "Command", "FormationController"]
