@@ -24,6 +24,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--duration", type=float, default=None, help="simulated time, s")
     r.add_argument("--step", type=float, default=None, help="outer step length, s")
     r.add_argument("--quiet", action="store_true", help="no progress line")
+    r.add_argument(
+        "--gui", action="store_true", help="SUMO scenarios: run in sumo-gui (through traci)"
+    )
     return p
 
 
@@ -39,10 +42,20 @@ def main(argv=None) -> int:
         print(f"rect-platoon: {e}", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else Path("runs") / scenario.name
-    from .kinematic import run
+    from .runner import run
 
+    if scenario.sumo is not None:
+        from .sumo_bridge import SumoError
+
+        if args.gui:
+            scenario.sumo["api"] = "traci-gui"
+    else:
+        SumoError = ScenarioError  # noqa: N806 - nothing of SUMO to fail
     try:
         result = run(scenario, out, quiet=args.quiet)
+    except SumoError as e:
+        print(f"rect-platoon: {scenario.path}: {e}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"rect-platoon: interrupted; what was recorded is in {out}", file=sys.stderr)
         return 130

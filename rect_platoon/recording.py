@@ -61,7 +61,7 @@ def _num(v) -> str:
 class Recorder:
     """Writes one row per agent (and per obstacle) per recorded step, flushed every step."""
 
-    def __init__(self, out_dir, agent_ids):
+    def __init__(self, out_dir, agent_ids=()):
         self.out_dir = Path(out_dir)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.agent_ids = list(agent_ids)
@@ -73,12 +73,26 @@ class Recorder:
         self._obs.writerow(OBSTACLE_COLUMNS)
 
     def record(
-        self, t, q, length, width, q_ref, q_form, mode, agent_gap, obstacle_gap, obstacles
+        self,
+        t,
+        q,
+        length,
+        width,
+        q_ref,
+        q_form,
+        mode,
+        agent_gap,
+        obstacle_gap,
+        obstacles,
+        agent_ids=None,
     ) -> None:
+        """One row per agent at time t (``agent_ids``: who they are now, when agents come and
+        go; default the ids given at construction), and one per obstacle."""
         tt = _num(t)
+        ids = self.agent_ids if agent_ids is None else list(agent_ids)
         # one writerows call per file and step: an interrupt lands between steps, not mid-step
         rows = []
-        for k, aid in enumerate(self.agent_ids):
+        for k, aid in enumerate(ids):
             rows.append(
                 (
                     tt,
@@ -119,6 +133,11 @@ class Recorder:
         self._obs_f.close()
 
     def write_summary(self, summary: dict) -> None:
-        tmp = self.out_dir / "summary.json.tmp"
-        tmp.write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
-        tmp.replace(self.out_dir / "summary.json")
+        write_summary(self.out_dir, summary)
+
+
+def write_summary(out_dir, summary: dict) -> None:
+    """summary.json, written whole or not at all (a temporary file, then a rename)."""
+    tmp = Path(out_dir) / "summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
+    tmp.replace(Path(out_dir) / "summary.json")

@@ -13,6 +13,11 @@ poses (explicit: one [x_m, y_m, heading_rad] per agent).
 ``[controller]`` the fields of :class:`rect_platoon.core.model.ControlParams`.
 ``[[obstacles]]`` kind "rect" (x_m, y_m, heading_rad, length_m, width_m) or "circle"
 (x_m, y_m, radius_m), optional id, optional vx_mps, vy_mps (a constant velocity).
+``[sumo]`` makes it a SUMO co-simulation (see :data:`SUMO_KEYS`); file paths in it are
+relative to the scenario file. With it, ``agents.initial`` may be "sumo": the vehicles start
+where SUMO inserts them.
+``scenario.extends``: the path of a scenario this one builds on; its tables are merged key by
+key (this file wins; an ``[[obstacles]]`` list here replaces the base's).
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .core.formations import Formation
+from .core.formations import TRANSLATING, Formation
 from .core.model import Agents, ControlParams, Obstacles
 from .metrics import obstacle_gaps, pair_gaps
 
@@ -39,6 +44,25 @@ _SCENARIO_KEYS = {
     "step_s": float,
     "seed": int,
     "record_every": int,
+    "extends": str,
+}
+SUMO_KEYS = {
+    "net_file": str,  # the network (required)
+    "route_files": list,  # SUMO route files (traffic, persons, parked cars, the vType)
+    "additional_files": list,  # SUMO additional files (parking areas, polygons)
+    "sumo_args": list,  # more SUMO command-line options, as a list of strings
+    "api": str,  # "libsumo" (default), "traci", or "traci-gui" (sumo-gui through traci)
+    "vtype": str,  # the agents' vType: one in the route files, or made from agents.length_m
+    "route": str,  # a route ID in the route files for the agents to depart on ...
+    "route_edges": list,  # ... or the edges of that route
+    "vehicle_prefix": str,  # agent IDs: prefix + index (default "agent")
+    "depart_lane": int,  # lane index the agents depart on
+    "depart_pos_m": float,  # departPos of agent 0; the others behind it
+    "depart_spacing_m": float,  # distance between consecutive agents' departPos
+    "follow_route": bool,  # the formation moves along the route (a road-following reference)
+    "path_lane_index": int,  # the lane the road-following path runs along
+    "polygon_obstacles": bool,  # SUMO's polygons are obstacles (default true)
+    "fcd_output": bool,  # write SUMO's FCD output (fcd.xml) into the run folder
 }
 
 
@@ -82,7 +106,7 @@ _OBSTACLE_KEYS = {
     },
 }
 _OPTIONAL_OBSTACLE_KEYS = ("kind", "id", "heading_rad", "vx_mps", "vy_mps")
-_SECTIONS = ("scenario", "agents", "formation", "controller", "obstacles")
+_SECTIONS = ("scenario", "agents", "formation", "controller", "obstacles", "sumo")
 
 
 def _field_types(cls) -> dict[str, type]:
@@ -118,8 +142,9 @@ class Scenario:
     agents: Agents
     formation: Formation
     obstacles: Obstacles
-    initial: np.ndarray  # (n, 3) x_m, y_m, heading_rad
+    initial: np.ndarray | None  # (n, 3) x_m, y_m, heading_rad; None: where SUMO puts them
     raw: dict
+    sumo: dict | None = None  # the validated [sumo] table, paths resolved; None: kinematic
 
     def with_overrides(self, seed=None, duration_s=None, step_s=None) -> Scenario:
         """The same scenario with command-line overrides (the random start redrawn for a seed)."""
@@ -134,7 +159,7 @@ class Scenario:
         return build(raw, self.path)
 
 
-def load(path) -> Scenario:
+def load(path, _seen=None) -> Scenario:
     """Read and validate a scenario file."""
     path = str(path)
     try:
@@ -147,7 +172,27 @@ def load(path) -> Scenario:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+    base = raw.get("scenario", {}).get("extends") if isinstance(raw.get("scenario"), dict) else None
+    if base is not None:
+        if not isinstance(base, str):
+            raise ScenarioError(f"{path}: scenario.extends: expected a file path, got {base!r}")
+        base_path = Path(path).parent / base
+        if _seen is not None and str(base_path.resolve()) in _seen:
+            raise ScenarioError(f"{path}: scenario.extends: {base} extends itself")
+        seen = (_seen or set()) | {str(Path(path).resolve())}
+        raw = _merge(load(base_path, _seen=seen).raw, raw)
+        raw["scenario"].pop("extends", None)
     return build(raw, path)
+
+
+def _merge(base: dict, top: dict) -> dict:
+    out = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
+    for k, v in top.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k].update(v)
+        else:
+            out[k] = v
+    return out
 
 
 def _check(path, section, table, keys):
@@ -248,9 +293,14 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
     except ValueError as e:
         raise ScenarioError(f"{path}: agents.{e}") from None
 
+    sumo = _sumo(path, raw["sumo"]) if "sumo" in raw else None
     rng = np.random.default_rng(seed)
     initial_kind = ag.get("initial", "paper")
-    if initial_kind == "paper":
+    if initial_kind == "sumo":
+        if sumo is None:
+            raise ScenarioError(f"{path}: agents.initial: 'sumo' needs a [sumo] section")
+        initial = None
+    elif initial_kind == "paper":
         initial = _paper_initial(n, rng)
     elif initial_kind == "circle":
         r = ag.get("initial_radius_m", 30.0)
@@ -268,11 +318,13 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
             )
     else:
         raise ScenarioError(
-            f"{path}: agents.initial: expected 'paper', 'circle' or 'explicit', "
+            f"{path}: agents.initial: expected 'paper', 'circle', 'explicit' or 'sumo', "
             f"got {initial_kind!r}"
         )
 
     kind = fo.pop("kind", "line")
+    if kind == "antipodal" and initial is None:
+        raise ScenarioError(f"{path}: formation.kind: 'antipodal' needs known initial poses")
     if kind == "antipodal":
         fo["points"] = [(-x, -y, h) for x, y, h in initial]
         kind = "points"
@@ -288,8 +340,14 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
     except (TypeError, ValueError) as e:
         raise ScenarioError(f"{path}: formation.{e}") from None
 
+    if sumo is not None and sumo["follow_route"] and kind not in TRANSLATING:
+        raise ScenarioError(
+            f"{path}: formation.kind: a road-following formation is a translating shape "
+            f"({', '.join(TRANSLATING)}), got {kind!r}"
+        )
     obstacles = _obstacles(path, raw.get("obstacles", []))
-    _check_initial_overlaps(path, initial, agents, obstacles)
+    if initial is not None:
+        _check_initial_overlaps(path, initial, agents, obstacles)
     return Scenario(
         path,
         sc.get("name", Path(path).stem),
@@ -303,7 +361,53 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
         obstacles,
         initial,
         raw,
+        sumo,
     )
+
+
+def _sumo(path, table) -> dict:
+    """Validate [sumo]; resolve its file paths against the scenario file's folder."""
+    t = _check(path, "sumo", table, SUMO_KEYS)
+    here = Path(path).parent
+    out = {
+        "route_files": [],
+        "additional_files": [],
+        "sumo_args": [],
+        "api": "libsumo",
+        "vtype": "rect_agent",
+        "vehicle_prefix": "agent",
+        "depart_lane": 0,
+        "depart_pos_m": 10.0,
+        "depart_spacing_m": 10.0,
+        "follow_route": False,
+        "path_lane_index": 0,
+        "polygon_obstacles": True,
+        "fcd_output": False,
+        **t,
+    }
+    if "net_file" not in t:
+        raise ScenarioError(f"{path}: sumo.net_file: missing")
+    for key in ("route_files", "additional_files", "sumo_args", "route_edges"):
+        if key in out and not all(isinstance(v, str) for v in out[key]):
+            raise ScenarioError(f"{path}: sumo.{key}: expected a list of strings")
+    for key in ("net_file", "route_files", "additional_files"):
+        files = [out[key]] if key == "net_file" else out[key]
+        resolved = []
+        for f in files:
+            p = (here / f).resolve()
+            if not p.is_file():
+                raise ScenarioError(f"{path}: sumo.{key}: no such file {f!r} (looked for {p})")
+            resolved.append(str(p))
+        out[key] = resolved[0] if key == "net_file" else resolved
+    if out["api"] not in ("libsumo", "traci", "traci-gui"):
+        raise ScenarioError(
+            f"{path}: sumo.api: expected 'libsumo', 'traci' or 'traci-gui', got {out['api']!r}"
+        )
+    if ("route" in out) == ("route_edges" in out):
+        raise ScenarioError(f"{path}: sumo.route: expected exactly one of route, route_edges")
+    if out["depart_spacing_m"] <= 0:
+        raise ScenarioError(f"{path}: sumo.depart_spacing_m: expected a positive distance")
+    return out
 
 
 def _obstacles(path, rows) -> Obstacles:

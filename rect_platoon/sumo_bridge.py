@@ -3,18 +3,38 @@
 SUMO's pose of a vehicle is the centre of its FRONT BUMPER and a navigation angle in degrees
 (0 = north, +y; clockwise; 90 = east, +x). The core's pose is the rectangle's CENTRE and a
 heading in radians counter-clockwise from +x. The conversions live here and only here; their
-names say the units.
+names say the units. Persons are poses of the same kind (front, compass degrees).
 
-This first piece holds the conversions and the pose round trip through a live connection
-(libsumo or traci: both expose the same ``vehicle`` API). The plug-in controller object and the
-obstacle gathering of the co-simulation issue build on it.
+:class:`Platoon` is the plug-in: a user creates it on their own, already started libsumo or
+traci connection, says which vehicles it controls, and calls :meth:`Platoon.step` once after
+every ``simulationStep``. The headless runner (:mod:`rect_platoon.cosim`) uses the same object.
 """
 
 from __future__ import annotations
 
+import math
+import shutil
+import sys
+from dataclasses import dataclass, field
+
 import numpy as np
+import shapely
+
+from .core.controller import FormationController
+from .core.formations import PathFormation, Subset
+from .core.model import Agents, ControlParams, Obstacles
+from .metrics import FormationClock, formation_errors, min_gaps
+from .recording import Recorder
+
+INVALID_M = -1073741824.0  # SUMO's INVALID_DOUBLE_VALUE, read for a vehicle not in the network
+SCENARIO_POLYGON_PREFIX = "rect_platoon:"  # polygons the bridge adds for scenario obstacles
 
 
+class SumoError(RuntimeError):
+    """SUMO cannot be started or used as asked; the message is one line for the user."""
+
+
+# ----- conventions -----------------------------------------------------------------------------
 def sumo_angle_deg_to_heading_rad(angle_deg):
     """SUMO navigation degrees (0 = +y, clockwise) -> radians counter-clockwise from +x."""
     return np.pi / 2 - np.radians(angle_deg)
@@ -67,5 +87,657 @@ def write_poses(conn, vehicle_ids, q, lengths) -> None:
     The move shows after the next simulationStep.
     """
     for vid, (x, y, h), length in zip(vehicle_ids, q, lengths):
-        fx, fy, ang = centre_to_front(x, y, h, length)
-        conn.vehicle.moveToXY(vid, "", -1, float(fx), float(fy), angle=float(ang), keepRoute=2)
+        _move(conn, vid, x, y, h, length)
+
+
+def _move(conn, vid, x, y, h, length):
+    fx, fy, ang = centre_to_front(x, y, h, length)
+    conn.vehicle.moveToXY(vid, "", -1, float(fx), float(fy), angle=float(ang), keepRoute=2)
+
+
+def rectangle_of_polygon(shape_xy) -> tuple[float, float, float, float, float] | None:
+    """The least rotated rectangle covering a polygon: (x_m, y_m, heading_rad, length_m,
+    width_m), heading along its longer side; None for a polygon with no area.
+
+    A non-rectangular polygon becomes an obstacle a little larger than itself (never smaller):
+    the controller's geometry is rectangles and circles.
+    """
+    poly = shapely.Polygon(shape_xy)
+    if not poly.is_valid:
+        poly = shapely.make_valid(poly)
+    if poly.area <= 1e-9:
+        return None
+    ring = np.asarray(poly.minimum_rotated_rectangle.exterior.coords)[:4]
+    e1, e2 = ring[1] - ring[0], ring[2] - ring[1]
+    l1, l2 = float(np.hypot(*e1)), float(np.hypot(*e2))
+    centre = ring.mean(axis=0)
+    long_edge, length, width = (e1, l1, l2) if l1 >= l2 else (e2, l2, l1)
+    heading = math.atan2(long_edge[1], long_edge[0])
+    return (float(centre[0]), float(centre[1]), heading, length, width)
+
+
+# ----- starting SUMO -----------------------------------------------------------------------------
+def sumo_binary(gui: bool = False) -> str:
+    """The path of ``sumo`` (or ``sumo-gui``): on PATH, or in the eclipse-sumo wheel."""
+    name = "sumo-gui" if gui else "sumo"
+    found = shutil.which(name)
+    if found:
+        return found
+    try:
+        import sumo  # the eclipse-sumo wheel
+
+        path = f"{sumo.SUMO_HOME}/bin/{name}"
+        if shutil.which(path):
+            return path
+    except ImportError:
+        pass
+    raise SumoError(f"{name}: SUMO binary not found (pip install eclipse-sumo)")
+
+
+def start(args, api: str = "libsumo", label: str | None = None):
+    """Start SUMO with command-line ``args`` (without the binary); returns the connection.
+
+    ``api`` is "libsumo" (in-process, one simulation per process) or "traci" (a socket; the
+    only way to drive sumo-gui). A failure (bad network, bad option) is a :class:`SumoError`
+    carrying SUMO's own first error line.
+    """
+    binary = sumo_binary(gui=api == "traci-gui")
+    if api == "libsumo":
+        import libsumo as conn
+    elif api in ("traci", "traci-gui"):
+        import traci as conn
+    else:
+        raise SumoError(f"api: expected 'libsumo', 'traci' or 'traci-gui', got {api!r}")
+    try:
+        if api == "libsumo":
+            conn.start([binary, *args])
+        else:
+            conn.start([binary, *args], label=label or "rect_platoon")
+            if label:
+                conn = conn.getConnection(label)
+    except Exception as e:  # SUMO reports a bad network or option as a generic error
+        message = str(e).strip().splitlines()
+        raise SumoError(message[0] if message else f"SUMO did not start: {type(e).__name__}")
+    return conn
+
+
+def _exceptions():
+    """The exception classes a vehicle that left the simulation raises, for both APIs."""
+    out = []
+    for name in ("libsumo", "traci"):
+        mod = sys.modules.get(name)
+        if mod is not None and hasattr(mod, "TraCIException"):
+            out.append(mod.TraCIException)
+    return tuple(out) or (RuntimeError,)
+
+
+# ----- road paths ---------------------------------------------------------------------------------
+def route_path(conn, edges, lane_index: int = 0) -> np.ndarray:
+    """The centre line of a route through the network, as an (m, 2) polyline.
+
+    It runs along lane ``lane_index`` of each edge (clamped to the edge's lanes) and through
+    junctions along SUMO's own internal lanes (the connection's via lanes), so it turns as a
+    vehicle would.
+    """
+    points: list[tuple[float, float]] = []
+    edges = list(edges)
+    if not edges:
+        raise SumoError("route: expected at least one edge")
+    lane = None
+    for k, edge in enumerate(edges):
+        try:
+            n_lanes = conn.edge.getLaneNumber(edge)
+        except _exceptions():
+            raise SumoError(f"route: edge {edge!r} is not in the network") from None
+        if lane is None or not lane.startswith(f"{edge}_"):
+            lane = f"{edge}_{min(lane_index, n_lanes - 1)}"
+        points += conn.lane.getShape(lane)
+        if k + 1 == len(edges):
+            break
+        nxt = edges[k + 1]
+        links = [link for link in conn.lane.getLinks(lane) if link[0].startswith(f"{nxt}_")]
+        if not links:  # this lane does not go on to the next edge: any lane of the edge that does
+            for j in range(n_lanes):
+                cand = [x for x in conn.lane.getLinks(f"{edge}_{j}") if x[0].startswith(f"{nxt}_")]
+                if cand:
+                    links = cand
+                    break
+        if not links:
+            raise SumoError(f"route: edge {edge!r} does not lead to edge {nxt!r}")
+        want = f"{nxt}_{lane_index}"
+        link = next((x for x in links if x[0] == want), links[0])
+        via = link[4]
+        while via:  # internal lanes, possibly several in a row
+            points += conn.lane.getShape(via)
+            inner = conn.lane.getLinks(via)
+            via = inner[0][4] if inner else ""
+        lane = link[0]
+    return np.asarray(points, dtype=float)
+
+
+# ----- the plug-in --------------------------------------------------------------------------------
+@dataclass
+class Event:
+    """Something that happened to a controlled vehicle: picked up, dropped, put back."""
+
+    time_s: float
+    vehicle_id: str
+    what: str
+
+    def __str__(self):
+        return f"t = {self.time_s:.2f} s: {self.vehicle_id}: {self.what}"
+
+
+@dataclass
+class _Seen:
+    """What the bridge keeps of a SUMO object between steps."""
+
+    length_m: float
+    width_m: float
+    extra: dict = field(default_factory=dict)
+
+
+class Platoon:
+    """The controller as a plug-in for a running SUMO (libsumo or traci).
+
+    Parameters
+    ----------
+    conn : the ``libsumo`` or ``traci`` module, or a traci connection, already started.
+    formation : the formation reference for ``formation.n`` slots, an object with ``n`` and
+        ``reference(t)`` (:class:`~rect_platoon.core.formations.Formation`, ``PathFormation``);
+        t counts from the first :meth:`step`. Vehicles take the slots in the order they are
+        listed (``vehicles``) or first seen (``prefix``, ``vtype``); slot 0 has the highest
+        priority. More vehicles than slots are left to SUMO (logged once).
+    params : the controller's gains and thresholds.
+    vehicles, prefix, vtype : which vehicles to control (exactly one): a list of IDs, an ID
+        prefix, or a vType ID. Listed vehicles must be known to SUMO (running or waiting to
+        depart), else :class:`SumoError`; any of them is picked up when it departs.
+    comm_range_m, sensing_range_m : R_i and nu_i (one number or one per slot).
+    max_speed_mps : per slot; None takes each vehicle's own vType maxSpeed.
+    max_turn_rate_radps : per slot; None is no limit (a SUMO vType has no turn-rate limit).
+    obstacles : scenario obstacles (static or constant-velocity, in the core's convention);
+        they are also added to SUMO as polygons so that sumo-gui shows them.
+    polygon_obstacles : whether the polygons in SUMO (from the additional files) are
+        obstacles; ``polygon_types`` restricts them to those types.
+    recorder : a :class:`~rect_platoon.recording.Recorder` to write trajectories.csv and
+        obstacles.csv as the run goes, or None.
+    log : called with each :class:`Event` (default: nothing).
+    """
+
+    def __init__(
+        self,
+        conn,
+        formation,
+        params: ControlParams | None = None,
+        *,
+        vehicles=None,
+        prefix: str | None = None,
+        vtype: str | None = None,
+        comm_range_m=10.0,
+        sensing_range_m=10.0,
+        max_speed_mps=None,
+        max_turn_rate_radps=None,
+        obstacles: Obstacles | None = None,
+        polygon_obstacles: bool = True,
+        polygon_types=None,
+        recorder: Recorder | None = None,
+        log=None,
+    ):
+        if sum(x is not None for x in (vehicles, prefix, vtype)) != 1:
+            raise ValueError("vehicles, prefix, vtype: expected exactly one of them")
+        self.conn = conn
+        self.formation = formation
+        self.params = params or ControlParams()
+        self.n_slots = formation.n
+        self._per_slot = {
+            "comm_range_m": np.broadcast_to(np.asarray(comm_range_m, float), (self.n_slots,)),
+            "sensing_range_m": np.broadcast_to(np.asarray(sensing_range_m, float), (self.n_slots,)),
+            "max_speed_mps": None
+            if max_speed_mps is None
+            else np.broadcast_to(np.asarray(max_speed_mps, float), (self.n_slots,)),
+            "max_turn_rate_radps": np.broadcast_to(
+                np.asarray(np.inf if max_turn_rate_radps is None else max_turn_rate_radps, float),
+                (self.n_slots,),
+            ),
+        }
+        self.prefix, self.vtype = prefix, vtype
+        self.listed = list(vehicles) if vehicles is not None else None
+        if self.listed is not None:
+            if len(self.listed) > self.n_slots:
+                raise ValueError(
+                    f"vehicles: {len(self.listed)} listed, the formation has {self.n_slots} slots"
+                )
+            self._check_known(self.listed)
+        self.static = obstacles if obstacles is not None else Obstacles()
+        self.polygon_obstacles = polygon_obstacles
+        self.polygon_types = None if polygon_types is None else set(polygon_types)
+        self.recorder = recorder
+        self.log = log or (lambda event: None)
+        self.errors = _exceptions()
+
+        self.ids: list[str] = []  # controlled now, in slot order
+        self._controlled: set[str] = set()
+        self.slots: list[int] = []
+        self.length_m = np.zeros(0)
+        self.width_m = np.zeros(0)
+        self._limits: dict[str, float] = {}
+        self.controller: FormationController | None = None
+        self.events: list[Event] = []
+        self.dropped: set[str] = set()
+        self._over: set[str] = set()
+        self._not_wanted: set[str] = set()
+        self._last_q: dict[str, np.ndarray] = {}
+        self._vehicles: dict[str, _Seen] = {}
+        self._persons: dict[str, _Seen] = {}
+        self._polygons: dict[str, tuple] = {}
+        self.t0: float | None = None
+        self.t = 0.0
+        self.steps = 0
+        self.substeps = 0
+        self.clock = FormationClock()
+        self.min_agent_gap_m = np.inf
+        self.min_obstacle_gap_m = np.inf
+        self.sumo_collisions: dict[tuple[str, str], dict] = {}
+        self.obstacles_seen: dict[tuple[str, str], str] = {}
+        self.last_command = None
+        self._add_scenario_polygons()
+
+    # ----- set-up -------------------------------------------------------------------------
+    def _check_known(self, ids):
+        known = set(self.conn.vehicle.getIDList()) | set(self.conn.simulation.getPendingVehicles())
+        known |= set(self.conn.simulation.getLoadedIDList())
+        unknown = [v for v in ids if v not in known]
+        if unknown:
+            raise SumoError(f"vehicles: unknown vehicle ID {unknown[0]!r} (not in the simulation)")
+
+    def _add_scenario_polygons(self):
+        """Scenario obstacles appear in SUMO as polygons, so that sumo-gui draws them."""
+        from .core.geometry import vertices
+
+        s = self.static
+        for (x, y, h, L, W), oid in zip(s.rects, s.rect_ids):
+            shape = [tuple(map(float, p)) for p in vertices(x, y, h, L, W)]
+            self._add_polygon(oid, shape)
+        for (x, y, r), oid in zip(s.circles, s.circle_ids):
+            ang = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+            shape = [(float(x + r * np.cos(a)), float(y + r * np.sin(a))) for a in ang]
+            self._add_polygon(oid, shape)
+
+    def _add_polygon(self, oid, shape):
+        pid = SCENARIO_POLYGON_PREFIX + oid
+        if pid in self.conn.polygon.getIDList():
+            self.conn.polygon.setShape(pid, shape)
+        else:
+            self.conn.polygon.add(pid, shape, (200, 60, 60, 255), fill=True, polygonType="obstacle")
+
+    # ----- the step -----------------------------------------------------------------------
+    def step(self) -> None:
+        """One control step: read, gather, control, write. Call it after simulationStep."""
+        conn = self.conn
+        now = float(conn.simulation.getTime())
+        dt = float(conn.simulation.getDeltaT())
+        if self.t0 is None:
+            self.t0 = now
+        t = now - self.t0
+        self.t = t
+        self._collect_collisions(now)
+        present = set(conn.vehicle.getIDList())
+        self._pick_up(present, t)
+        q = self._read_controlled(present, t)
+        if not self.ids:
+            self.steps += 1
+            return
+        obstacles = self._gather(present, q, t)
+        cmd_q, substeps, first = self._control(t, q, dt, obstacles)
+        self.substeps += substeps
+        self.steps += 1
+        self._observe(t, q, first, obstacles)
+        failed = []
+        for k, vid in enumerate(self.ids):
+            try:
+                _move(conn, vid, *cmd_q[k], self.length_m[k])
+                self._last_q[vid] = cmd_q[k]
+            except self.errors:
+                failed.append(vid)
+        for vid in failed:
+            self._drop(vid, t, "removed from the simulation")
+
+    def _collect_collisions(self, now):
+        for c in self.conn.simulation.getCollisions():
+            key = (c.collider, c.victim)
+            if key not in self.sumo_collisions:
+                self.sumo_collisions[key] = {
+                    "time_s": now,
+                    "collider": c.collider,
+                    "victim": c.victim,
+                    "type": c.type,
+                    "lane": c.lane,
+                }
+
+    def _wanted(self, vid) -> bool:
+        if vid in self.dropped or vid in self._controlled or vid in self._not_wanted:
+            return False
+        if self.listed is not None:
+            ok = vid in self.listed
+        elif self.prefix is not None:
+            ok = vid.startswith(self.prefix)
+        else:
+            ok = self.conn.vehicle.getTypeID(vid) == self.vtype
+        if not ok:
+            self._not_wanted.add(vid)
+        return ok
+
+    def _pick_up(self, present, t):
+        """Take control of the vehicles that have departed (new ones take free slots)."""
+        new = [v for v in sorted(present) if self._wanted(v)]
+        if self.listed is not None:
+            new.sort(key=self.listed.index)
+        if not new:
+            return
+        conn = self.conn
+        free = [s for s in range(self.n_slots) if s not in self.slots]
+        old_ids, old_slots = list(self.ids), list(self.slots)
+        for vid in new:
+            if self.listed is not None:
+                slot = self.listed.index(vid)
+            elif free:
+                slot = free.pop(0)
+            else:
+                if vid not in self._over:
+                    self._over.add(vid)
+                    self._event(t, vid, "not controlled: every formation slot is taken")
+                continue
+            if conn.vehicle.isStoppedParking(vid):
+                continue  # moveToXY is ignored while parking: take it when it drives
+            conn.vehicle.setSpeedMode(vid, 0)
+            conn.vehicle.setLaneChangeMode(vid, 0)
+            self._limits[vid] = float(conn.vehicle.getMaxSpeed(vid))
+            self.ids.append(vid)
+            self.slots.append(slot)
+            self._event(t, vid, f"picked up (slot {slot})")
+        self._rebuild(old_ids, old_slots)
+
+    def _rebuild(self, old_ids, old_slots):
+        """A new controller for the vehicles now controlled, carrying over Algorithm 1 state."""
+        order = np.argsort(self.slots, kind="stable")
+        self.ids = [self.ids[k] for k in order]
+        self.slots = [self.slots[k] for k in order]
+        self._controlled = set(self.ids)
+        if self.ids == old_ids:
+            return
+        if not self.ids:
+            self.controller = None
+            return
+        length, width = read_sizes(self.conn, self.ids)
+        slots = np.asarray(self.slots)
+        ps = self._per_slot
+        speed = (
+            np.array([self._limits[v] for v in self.ids])
+            if ps["max_speed_mps"] is None
+            else ps["max_speed_mps"][slots]
+        )
+        agents = Agents(
+            length,
+            width,
+            comm_range_m=ps["comm_range_m"][slots],
+            sensing_range_m=ps["sensing_range_m"][slots],
+            max_speed_mps=speed,
+            max_turn_rate_radps=ps["max_turn_rate_radps"][slots],
+        )
+        formation = Subset(self.formation, tuple(int(s) for s in slots))
+        old_of_new = [old_ids.index(v) if v in old_ids else -1 for v in self.ids]
+        if self.controller is None:
+            self.controller = FormationController(self.params, agents, formation)
+        else:
+            self.controller = self.controller.with_agents(agents, formation, old_of_new)
+        self.length_m, self.width_m = length, width
+
+    def _read_controlled(self, present, t) -> np.ndarray:
+        """Centre poses of the controlled vehicles; drops the ones SUMO no longer has."""
+        conn = self.conn
+        q = np.empty((len(self.ids), 3))
+        gone = []
+        for k, vid in enumerate(self.ids):
+            try:
+                fx, fy = conn.vehicle.getPosition(vid)
+                if vid not in present or fx == INVALID_M:
+                    # off-road and not moved in the last step (the user's loop skipped us):
+                    # SUMO parks it out of the network until the next move. Put it back.
+                    if vid not in self._last_q:
+                        raise self.errors[0](f"Vehicle '{vid}' is not in the network")
+                    q[k] = self._last_q[vid]
+                    self._event(t, vid, "was not moved for a step; put back where it was")
+                    continue
+                q[k] = front_to_centre(fx, fy, conn.vehicle.getAngle(vid), self.length_m[k])
+            except self.errors:
+                gone.append(vid)
+        if gone:
+            keep = [k for k, v in enumerate(self.ids) if v not in gone]
+            for vid in gone:
+                self._drop(vid, t, "left the simulation (arrived or removed)", rebuild=False)
+            old_ids, old_slots = list(self.ids), list(self.slots)
+            self.ids = [old_ids[k] for k in keep]
+            self.slots = [old_slots[k] for k in keep]
+            q = q[keep]
+            self._rebuild(old_ids, old_slots)
+        return q
+
+    def _drop(self, vid, t, why, rebuild=True):
+        self.dropped.add(vid)
+        self._last_q.pop(vid, None)
+        self._event(t, vid, f"dropped: {why}")
+        if rebuild and vid in self.ids:
+            old_ids, old_slots = list(self.ids), list(self.slots)
+            k = self.ids.index(vid)
+            del self.ids[k], self.slots[k]
+            self._rebuild(old_ids, old_slots)
+
+    def _event(self, t, vid, what):
+        e = Event(t, vid, what)
+        self.events.append(e)
+        self.log(e)
+
+    # ----- obstacles ----------------------------------------------------------------------
+    def _gather(self, present, q, t) -> Obstacles:
+        """Everything an agent may sense: parked and moving vehicles, persons, polygons, the
+        scenario's obstacles. Only those within some agent's sensing range are kept."""
+        conn = self.conn
+        rects, rect_v, rect_ids, rect_src = [], [], [], []
+        circles, circ_v, circ_ids, circ_src = [], [], [], []
+        controlled = set(self.ids)
+        for vid in present:
+            if vid in controlled:
+                continue
+            seen = self._vehicles.get(vid)
+            if seen is None:
+                seen = _Seen(conn.vehicle.getLength(vid), conn.vehicle.getWidth(vid))
+                self._vehicles[vid] = seen
+            fx, fy = conn.vehicle.getPosition(vid)
+            if fx == INVALID_M:
+                continue
+            x, y, h = front_to_centre(fx, fy, conn.vehicle.getAngle(vid), seen.length_m)
+            parked = conn.vehicle.isStoppedParking(vid)
+            v = 0.0 if parked else conn.vehicle.getSpeed(vid)
+            rects.append((x, y, h, seen.length_m, seen.width_m))
+            rect_v.append((v * math.cos(h), v * math.sin(h)))
+            rect_ids.append(vid)
+            rect_src.append("parked" if parked else "vehicle")
+        for pid in conn.person.getIDList():
+            if conn.person.getVehicle(pid):
+                continue  # riding: inside its vehicle
+            seen = self._persons.get(pid)
+            if seen is None:
+                seen = _Seen(conn.person.getLength(pid), conn.person.getWidth(pid))
+                self._persons[pid] = seen
+            fx, fy = conn.person.getPosition(pid)
+            x, y, h = front_to_centre(fx, fy, conn.person.getAngle(pid), seen.length_m)
+            v = conn.person.getSpeed(pid)
+            circles.append((x, y, math.hypot(seen.length_m, seen.width_m) / 2))
+            circ_v.append((v * math.cos(h), v * math.sin(h)))
+            circ_ids.append(pid)
+            circ_src.append("pedestrian")
+        if self.polygon_obstacles:
+            for pid, rect in self._read_polygons().items():
+                rects.append(rect)
+                rect_v.append((0.0, 0.0))
+                rect_ids.append(pid)
+                rect_src.append("polygon")
+        s = self.static.advanced(t) if self.static.speeds_mps.any() else self.static
+        if s is not self.static:
+            self._add_scenario_polygons_at(s)
+        rects += [tuple(r) for r in s.rects]
+        rect_v += [tuple(v) for v in s.rect_velocity]
+        rect_ids += list(s.rect_ids)
+        rect_src += list(s.rect_sources)
+        circles += [tuple(c) for c in s.circles]
+        circ_v += [tuple(v) for v in s.circle_velocity]
+        circ_ids += list(s.circle_ids)
+        circ_src += list(s.circle_sources)
+
+        rects_a = np.asarray(rects, dtype=float).reshape(-1, 5)
+        circles_a = np.asarray(circles, dtype=float).reshape(-1, 3)
+        reach = self.controller.agents.sensing_range_m
+        keep_r = _near(q, reach, rects_a[:, :2], np.hypot(rects_a[:, 3], rects_a[:, 4]) / 2)
+        keep_c = _near(q, reach, circles_a[:, :2], circles_a[:, 2])
+        pick = lambda seq, keep: [x for x, k in zip(seq, keep) if k]  # noqa: E731
+        obstacles = Obstacles(
+            rects_a[keep_r],
+            circles_a[keep_c],
+            tuple(pick(rect_ids, keep_r)),
+            tuple(pick(circ_ids, keep_c)),
+            tuple(pick(rect_src, keep_r)),
+            tuple(pick(circ_src, keep_c)),
+            rect_velocity=np.asarray(rect_v, dtype=float).reshape(-1, 2)[keep_r],
+            circle_velocity=np.asarray(circ_v, dtype=float).reshape(-1, 2)[keep_c],
+        )
+        for key in obstacles.rect_keys + obstacles.circle_keys:
+            self.obstacles_seen.setdefault(key, key[0])
+        return obstacles
+
+    def _add_scenario_polygons_at(self, s: Obstacles):
+        from .core.geometry import vertices
+
+        for (x, y, h, L, W), oid in zip(s.rects, s.rect_ids):
+            self._add_polygon(oid, [tuple(map(float, p)) for p in vertices(x, y, h, L, W)])
+
+    def _read_polygons(self) -> dict:
+        """SUMO's polygons as rectangles, read once each (polygons do not move)."""
+        conn = self.conn
+        for pid in conn.polygon.getIDList():
+            if pid in self._polygons or pid.startswith(SCENARIO_POLYGON_PREFIX):
+                continue
+            rect = None
+            ptype = conn.polygon.getType(pid)
+            if conn.polygon.getFilled(pid) and (
+                self.polygon_types is None or ptype in self.polygon_types
+            ):
+                rect = rectangle_of_polygon(conn.polygon.getShape(pid))
+            self._polygons[pid] = rect
+        return {pid: r for pid, r in self._polygons.items() if r is not None}
+
+    # ----- control and records ------------------------------------------------------------
+    def _control(self, t, q, dt, obstacles):
+        ctl = self.controller
+        first = ctl.command(t, q, obstacles)
+        q_new, _, substeps = ctl.step(t, q, dt, obstacles, first=first)
+        return q_new, substeps, first
+
+    def _observe(self, t, q, cmd, obstacles):
+        agents = self.controller.agents
+        agent_gap, obstacle_gap = min_gaps(q, agents, obstacles)
+        self.min_agent_gap_m = min(self.min_agent_gap_m, float(agent_gap.min(initial=np.inf)))
+        self.min_obstacle_gap_m = min(
+            self.min_obstacle_gap_m, float(obstacle_gap.min(initial=np.inf))
+        )
+        if len(self.ids) == self.n_slots:
+            self.clock.update(t, q, cmd.q_formation)
+        else:
+            self.clock.formed_since = None
+        self.last_command = cmd
+        self.last_q = q
+        if self.recorder is not None:
+            self.recorder.record(
+                t,
+                q,
+                agents.length_m,
+                agents.width_m,
+                cmd.q_ref,
+                cmd.q_formation,
+                cmd.mode,
+                agent_gap,
+                obstacle_gap,
+                obstacles,
+                agent_ids=self.ids,
+            )
+
+    def close(self) -> None:
+        """Remove the controlled vehicles from SUMO (one simulationStep makes it take effect);
+        call it before closing the connection.
+
+        Measured with libsumo 1.28: closing while a vehicle is off-road (moved by moveToXY
+        with keepRoute=2 away from every lane) and then starting SUMO again in the same process
+        segfaults in the new run's first simulationStep. Removing them first avoids it.
+        """
+        for vid in self.ids:
+            try:
+                self.conn.vehicle.remove(vid)
+            except self.errors:
+                pass
+        self.conn.simulationStep()
+        self.ids, self.slots, self._controlled = [], [], set()
+        self.controller = None
+
+    def summary(self) -> dict:
+        """The run's figures in the schema of the kinematic backend, plus SUMO's own."""
+        out = {
+            "backend": "sumo",
+            "n_agents": self.n_slots,
+            "controlled_at_end": list(self.ids),
+            "steps": self.steps,
+            "substeps": self.substeps,
+            "end_time_s": self.t,
+            "formation_time_s": self.clock.formed_since,
+            "min_agent_gap_m": _finite(self.min_agent_gap_m),
+            "min_obstacle_gap_m": _finite(self.min_obstacle_gap_m),
+            "sumo_collision_count": len(self.sumo_collisions),
+            "sumo_collisions": list(self.sumo_collisions.values()),
+            "events": [str(e) for e in self.events],
+            "vehicles_lost": sorted(self.dropped),
+            "obstacles_seen": _count(self.obstacles_seen.values()),
+        }
+        if self.last_command is not None and self.ids:
+            pos, head = formation_errors(self.last_q, self.last_command.q_formation)
+            out["final_max_position_error_m"] = float(pos.max())
+            out["final_max_heading_error_rad"] = float(head.max())
+            out["final_position_errors_m"] = {v: float(p) for v, p in zip(self.ids, pos)}
+        return out
+
+
+def _near(q, reach, centres, radius) -> np.ndarray:
+    """Which objects (centres (m, 2), bounding radius (m,)) some agent may sense."""
+    if not len(centres):
+        return np.zeros(0, dtype=bool)
+    # an agent senses what is within nu_i of its centre; an object is no nearer than its
+    # centre distance less its bounding radius
+    d = np.hypot(q[:, None, 0] - centres[None, :, 0], q[:, None, 1] - centres[None, :, 1])
+    return np.any(d - radius[None, :] <= reach[:, None], axis=0)
+
+
+def _finite(v: float):
+    return v if np.isfinite(v) else None
+
+
+def _count(values) -> dict:
+    out: dict[str, int] = {}
+    for v in values:
+        out[v] = out.get(v, 0) + 1
+    return out
+
+
+def path_formation_for(conn, shape, edges, speed_mps, lane_index=0, leader_xy=None):
+    """A :class:`PathFormation` along a SUMO route, its origin where the leader is now."""
+    path = route_path(conn, edges, lane_index)
+    start = 0.0
+    if leader_xy is not None:
+        start = float(shapely.LineString(path).project(shapely.Point(*leader_xy)))
+    return PathFormation(shape, path, speed_mps, start_m=start)

@@ -18,6 +18,15 @@ from rect_platoon.sumo_bridge import (
     write_poses,
 )
 
+def close(conn):
+    """Remove the vehicles before closing: libsumo 1.28 segfaults on the next start in this
+    process if a vehicle was off-road at close (see Platoon.close)."""
+    for vid in conn.vehicle.getIDList():
+        conn.vehicle.remove(vid)
+    conn.simulationStep()
+    conn.close()
+
+
 NET = Path(__file__).resolve().parents[1] / "sumo_nets" / "open_area" / "open_area.net.xml"
 
 
@@ -68,8 +77,8 @@ def test_pose_round_trip_through_sumo(api):
         ids = ["a0", "a1", "a2"]
         length, width = read_sizes(conn, ids)
         assert np.allclose(length, 3.0) and np.allclose(width, 1.0)
-        # on the road, off the road (y = 80 is outside the 100 m wide lane), any heading
-        q = np.array([[10.0, 5.0, 0.3], [-30.0, 80.0, 2.5], [60.0, -12.0, -1.9]])
+        # on the road (the lane runs along y = -301.6) and off it, any heading
+        q = np.array([[10.0, -301.6, 0.3], [-30.0, 80.0, 2.5], [60.0, -12.0, -1.9]])
         for _ in range(3):  # moved every step: off-road vehicles vanish otherwise
             write_poses(conn, ids, q, length)
             conn.simulationStep()
@@ -80,4 +89,4 @@ def test_pose_round_trip_through_sumo(api):
             )
             q = q + np.array([0.5, 0.2, 0.05])
     finally:
-        conn.close()
+        close(conn)

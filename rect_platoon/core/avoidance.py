@@ -39,6 +39,7 @@ the README):
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,7 +67,7 @@ class Engagement:
     """One engagement I_io = 1 of agent i with object o, and where i is in its walk round o."""
 
     kind: str
-    index: int
+    index: object  # an agent's index, or an obstacle's (source, id)
     t_engaged: float
     sigma: int
     waypoint: int
@@ -105,15 +106,48 @@ class Avoidance:
         self._progress_dist = np.full(n, np.inf)
         self._progress_t = np.zeros(n)
         self._last_rho = np.ones(n)
+        self._obstacle_index: dict = {}
+
+    def remapped(self, old_of_new, length_m, width_m) -> "Avoidance":
+        """The bookkeeping for a new set of agents: ``old_of_new[a]`` is new agent a's index
+        here, or -1 for an agent that is new. Kept agents keep their engagements (those with
+        agents that left are dropped), their escape points and their stall clocks."""
+        old_of_new = np.asarray(old_of_new, dtype=int)
+        new = Avoidance(len(old_of_new), self.params, length_m, width_m)
+        new_of_old = {int(o): a for a, o in enumerate(old_of_new) if o >= 0}
+        for a, o in enumerate(old_of_new):
+            if o < 0:
+                continue
+            for key, e in self.engaged[o].items():
+                if key[0] != AGENT:
+                    new.engaged[a][key] = e
+                elif key[1] in new_of_old:
+                    k = (AGENT, new_of_old[key[1]])
+                    new.engaged[a][k] = dataclasses.replace(e, index=k[1])
+            tk = self._target_key[o]
+            if tk is not None and tk[0] == AGENT:
+                tk = (AGENT, new_of_old[tk[1]]) if tk[1] in new_of_old else None
+            new._target_key[a] = tk if tk in new.engaged[a] else None
+            if new._target_key[a] is not None:
+                new.target[a] = self.target[o]
+            new.frame_origin[a] = self.frame_origin[o]
+            new.frozen_heading[a] = self.frozen_heading[o]
+            new._progress_ref[a] = self._progress_ref[o]
+            new._progress_dist[a] = self._progress_dist[o]
+            new._progress_t[a] = self._progress_t[o]
+            new._last_rho[a] = self._last_rho[o]
+        return new
 
     # ----- the objects an agent can engage ------------------------------------------------
     def _shape(self, key, q, agents, obstacles):
+        """The shape of agent (AGENT, index) or obstacle (kind, (source, id)); None if gone."""
         kind, k = key
         if kind == AGENT:
             return (q[k, 0], q[k, 1], q[k, 2], agents.length_m[k], agents.width_m[k])
-        if kind == RECT:
-            return tuple(obstacles.rects[k])
-        return tuple(obstacles.circles[k])
+        index = self._obstacle_index.get(key)
+        if index is None:
+            return None
+        return tuple(obstacles.rects[index] if kind == RECT else obstacles.circles[index])
 
     def _corridor_distance(self, p, goal, key, shape):
         """Distance from the straight way p -> goal to the object (0 if it crosses it)."""
@@ -161,6 +195,10 @@ class Avoidance:
         # the paper's own runs; the escape walk and the yielding of Algorithm 1 break the
         # deadlocks the potential cannot (head-on, swaps, neighbours turning into each other).
         self.goal = goal
+        # obstacles are known by (source, id), not by index: a co-simulation gathers a
+        # different list every step, and an engagement must follow the same object
+        keys = {RECT: obstacles.rect_keys, CIRCLE: obstacles.circle_keys}
+        self._obstacle_index = {(kind, key): k for kind in keys for k, key in enumerate(keys[kind])}
         stuck = np.zeros(self.n, dtype=bool)
         r = self.half_diag
         for i in range(self.n):
@@ -173,7 +211,7 @@ class Avoidance:
                 )
         # lines 3-8, with the "in the way" test, and sides (18-21)
         for i, key in [(i, (AGENT, j)) for i, j in close_pairs] + [
-            (i, (kind, k)) for i, kind, k in close_obstacles
+            (i, (kind, keys[kind][k])) for i, kind, k in close_obstacles
         ]:
             if key in self.engaged[i] or (
                 key[0] == AGENT and not stuck[i] and self.params.agent_engagement == "stuck"
@@ -191,10 +229,13 @@ class Avoidance:
             eng = self.engaged[i]
             if not eng:
                 continue
-            # line 31: release what no longer stands in the way
+            # line 31: release what no longer stands in the way (or is gone: an agent that
+            # left, an obstacle no longer seen)
             for key in list(eng):
                 shape = self._shape(key, q, agents, obstacles)
-                if eng[key].room is None and not self._blocks(i, key, shape, q, for_engaging=False):
+                if shape is None or (
+                    eng[key].room is None and not self._blocks(i, key, shape, q, for_engaging=False)
+                ):
                     del eng[key]
             if not eng:
                 self.target[i] = np.nan

@@ -70,6 +70,16 @@ class FormationController:
         i, j = np.triu_indices(agents.n, k=1)
         self._pairs = (i, j)
 
+    def with_agents(self, agents: Agents, formation, old_of_new) -> "FormationController":
+        """The controller for a changed set of agents (a co-simulation's vehicles come and go).
+
+        ``old_of_new[a]`` is new agent a's index in this controller, or -1 for a new agent.
+        The agents that stay keep their Algorithm 1 state, renumbered.
+        """
+        new = FormationController(self.params, agents, formation)
+        new.avoidance = self.avoidance.remapped(old_of_new, agents.length_m, agents.width_m)
+        return new
+
     # ----- the law --------------------------------------------------------------------------
     def command(self, t: float, q: np.ndarray, obstacles: Obstacles) -> Command:
         """u_i of [49] for every agent at time t, state q (n, 3)."""
@@ -184,11 +194,12 @@ class FormationController:
         )
 
     # ----- the integrator -------------------------------------------------------------------
-    def step(self, t: float, q: np.ndarray, dt: float, obstacles: Obstacles):
+    def step(self, t: float, q: np.ndarray, dt: float, obstacles: Obstacles, first=None):
         """Advance the closed loop from t to t + dt; returns (q, last Command, sub-steps).
 
         ``obstacles`` are the obstacles at t; moving ones are moved at their velocity within
-        the step (the caller moves them, or SUMO does, for the next step).
+        the step (the caller moves them, or SUMO does, for the next step). ``first``: the
+        Command at (t, q) if the caller has already evaluated it (it is used, not redone).
         """
         p, ag = self.params, self.agents
         q = np.array(q, dtype=float)
@@ -199,7 +210,10 @@ class FormationController:
         substeps = 0
         cmd = None
         while end - t > 1e-12:
-            cmd = self.command(t, q, obstacles.advanced(t - start))
+            if first is not None:
+                cmd, first = first, None
+            else:
+                cmd = self.command(t, q, obstacles.advanced(t - start))
             bound = p.guard_fraction * cmd.clearance_m / 2
             speed = np.hypot(cmd.u[:, 0], cmd.u[:, 1]) + np.abs(cmd.u[:, 2]) * r
             moving = speed > 0

@@ -132,3 +132,107 @@ class Formation:
         qd[:, 1] = self.speed_mps * s_
         qd[:, 2] = 0.0
         return q, qd
+
+
+@dataclass(frozen=True)
+class Subset:
+    """The references of some of a formation's agents: ``slots[a]`` is agent a's place in
+    ``base`` (a co-simulation controls the vehicles that are there, in their own slots)."""
+
+    base: object  # anything with .n and .reference(t)
+    slots: tuple[int, ...]
+
+    def __post_init__(self):
+        if any(not 0 <= s < self.base.n for s in self.slots):
+            raise ValueError(f"slots: expected indices below {self.base.n}, got {self.slots}")
+
+    @property
+    def n(self) -> int:
+        return len(self.slots)
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        q, qd = self.base.reference(t)
+        idx = np.asarray(self.slots, dtype=int)
+        return q[idx], qd[idx]
+
+
+class PathFormation:
+    """A translating shape carried along a path (a road) instead of a straight line.
+
+    The shape's offsets (x forward along the path, y to the left, phi relative to the path's
+    heading) are those of ``shape`` (a translating :class:`Formation`); its origin moves along
+    the polyline ``path_xy`` at ``speed_mps`` from arc length ``start_m``, and stops when its
+    foremost agent's reference reaches the path's end. Agent i's reference is the path point at
+    arc length s + x_i, moved y_i along the path's left normal there.
+
+    The path's heading is made continuous (Choice: a polyline's heading jumps at every
+    vertex): it is the segment heading at each segment's midpoint, interpolated linearly in arc
+    length between midpoints, and it is that heading that carries the lateral offset and is
+    every agent's heading reference. Before the start and past the end the path goes on
+    straight. qdot is exact for this curve.
+    """
+
+    def __init__(self, shape: Formation, path_xy, speed_mps: float, start_m: float = 0.0):
+        if shape.kind not in TRANSLATING:
+            raise ValueError(f"kind: a path carries a translating shape, got {shape.kind!r}")
+        if not speed_mps >= 0:
+            raise ValueError(f"speed_mps: expected a non-negative speed, got {speed_mps}")
+        p = np.asarray(path_xy, dtype=float).reshape(-1, 2)
+        seg = np.hypot(*np.diff(p, axis=0).T) if len(p) > 1 else np.zeros(0)
+        p = p[np.concatenate([[True], seg > 1e-9])]  # drop repeated points
+        if len(p) < 2:
+            raise ValueError("path_xy: expected at least two distinct points")
+        d = np.diff(p, axis=0)
+        self.n = shape.n
+        self.offsets = shape._offsets.copy()
+        self.speed_mps = float(speed_mps)
+        self.start_m = float(start_m)
+        self.points = p
+        self.seg_len = np.hypot(d[:, 0], d[:, 1])
+        self.arc = np.concatenate([[0.0], np.cumsum(self.seg_len)])  # arc length at vertices
+        self.length_m = float(self.arc[-1])
+        self.seg_dir = d / self.seg_len[:, None]
+        self.seg_heading = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+        self.mid = (self.arc[:-1] + self.arc[1:]) / 2
+        # the origin stops when the foremost reference reaches the end
+        self.stop_m = max(self.start_m, self.length_m - float(self.offsets[:, 0].max()))
+
+    def origin_m(self, t: float) -> tuple[float, float]:
+        """Arc length of the shape's origin at time t, and its rate."""
+        s = self.start_m + self.speed_mps * t
+        if s >= self.stop_m:
+            return self.stop_m, 0.0
+        return s, self.speed_mps
+
+    def heading_at(self, s):
+        """The continuous path heading at arc lengths s, and its derivative d heading / ds."""
+        s = np.asarray(s, dtype=float)
+        mid, hd = self.mid, self.seg_heading
+        if len(mid) == 1:
+            return np.full(s.shape, hd[0]), np.zeros(s.shape)
+        k = np.clip(np.searchsorted(mid, s) - 1, 0, len(mid) - 2)
+        slope = (hd[k + 1] - hd[k]) / (mid[k + 1] - mid[k])
+        inside = (s >= mid[0]) & (s <= mid[-1])
+        outside = np.where(s < mid[0], hd[0], hd[-1])
+        heading = np.where(inside, hd[k] + slope * (s - mid[k]), outside)
+        return heading, np.where(inside, slope, 0.0)
+
+    def centre_at(self, s):
+        """Points of the polyline at arc lengths s (straight on beyond both ends), and d/ds."""
+        s = np.asarray(s, dtype=float)
+        k = np.clip(np.searchsorted(self.arc, s, side="right") - 1, 0, len(self.seg_len) - 1)
+        u = self.seg_dir[k]
+        return self.points[k] + (s - self.arc[k])[..., None] * u, u
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """q_if(t) and qdot_if(t), each of shape (n, 3)."""
+        s0, sdot = self.origin_m(t)
+        s = s0 + self.offsets[:, 0]
+        y = self.offsets[:, 1]
+        c, dc = self.centre_at(s)
+        h, dh = self.heading_at(s)
+        normal = np.stack([-np.sin(h), np.cos(h)], axis=-1)
+        dnormal = np.stack([-np.cos(h), -np.sin(h)], axis=-1) * dh[:, None]
+        q = np.column_stack([c + y[:, None] * normal, h + self.offsets[:, 2]])
+        qd = np.column_stack([(dc + y[:, None] * dnormal) * sdot, dh * sdot])
+        return q, qd

@@ -210,10 +210,26 @@ class Obstacles:
             object.__setattr__(self, "rect_sources", ("scenario",) * len(rects))
         if not self.circle_sources:
             object.__setattr__(self, "circle_sources", ("scenario",) * len(circles))
+        for kind in ("rect", "circle"):
+            keys = getattr(self, f"{kind}_keys")
+            if len(getattr(self, f"{kind}_ids")) != len(rects if kind == "rect" else circles):
+                raise ValueError(f"{kind}_ids: expected one id per {kind}")
+            if len(set(keys)) != len(keys):
+                dup = next(k for k in keys if keys.count(k) > 1)
+                raise ValueError(f"{kind}_ids: {dup[1]!r} ({dup[0]}) appears twice")
         if len(rects) and np.any(rects[:, 3:5] <= 0):
             raise ValueError("rects: expected positive length_m and width_m")
         if len(circles) and np.any(circles[:, 2] <= 0):
             raise ValueError("circles: expected positive radius_m")
+
+    @property
+    def rect_keys(self) -> tuple[tuple[str, str], ...]:
+        """(source, id) of each rectangle: what names an obstacle from step to step."""
+        return tuple(zip(self.rect_sources, self.rect_ids))
+
+    @property
+    def circle_keys(self) -> tuple[tuple[str, str], ...]:
+        return tuple(zip(self.circle_sources, self.circle_ids))
 
     @property
     def speeds_mps(self) -> np.ndarray:

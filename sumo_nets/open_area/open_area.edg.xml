@@ -1,4 +1,4 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <edges>
-    <edge id="WE" from="west" to="east" numLanes="1" speed="30.0" width="100.0"/>
+    <edge id="WE" from="west" to="east" numLanes="1" speed="30.0"/>
 </edges>

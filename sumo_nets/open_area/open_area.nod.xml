@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- An open area for the paper's runs: one wide road across it; controlled vehicles leave it
-     (moveToXY with keepRoute=2) and drive off-road. -->
+<!-- An open area: one ordinary lane far south of the paper's runs, where vehicles depart
+     before they are placed off-road (moveToXY, keepRoute=2) in the empty plane round (0, 0). -->
 <nodes>
-    <node id="west" x="-200.0" y="0.0"/>
-    <node id="east" x="400.0" y="0.0"/>
+    <node id="west" x="-300.0" y="-300.0"/>
+    <node id="east" x="300.0" y="-300.0"/>
 </nodes>

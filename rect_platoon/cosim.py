@@ -1,0 +1,212 @@
+"""The headless SUMO runner: a scenario with a ``[sumo]`` table, run through the plug-in.
+
+It starts SUMO with the scenario's network, routes and additional files, adds the agents as
+SUMO vehicles, lets them depart onto their lane, places them at the scenario's initial poses
+(unless ``agents.initial = "sumo"``), and then calls :meth:`Platoon.step` after every
+simulationStep: the same code path as a user's own loop. Nothing here imports libsumo.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+from .kinematic import RunResult, _Progress
+from .recording import Recorder, write_summary
+from .scenario import Scenario
+from .sumo_bridge import (
+    Platoon,
+    SumoError,
+    front_to_centre,
+    path_formation_for,
+    start,
+    write_poses,
+)
+
+DEPART_TIMEOUT_S = 60.0  # how long the agents may take to depart before the run gives up
+
+
+def sumo_args(scenario: Scenario, out_dir: Path) -> list[str]:
+    """SUMO's command line (without the binary) for a scenario."""
+    s = scenario.sumo
+    args = ["-n", s["net_file"]]
+    if s["route_files"]:
+        args += ["-r", ",".join(s["route_files"])]
+    if s["additional_files"]:
+        args += ["-a", ",".join(s["additional_files"])]
+    args += [
+        "--step-length",
+        repr(scenario.step_s),
+        "--seed",
+        str(scenario.seed),
+        # collisions are reported and counted, never resolved by teleporting
+        "--collision.action",
+        "warn",
+        "--collision.mingap-factor",
+        "0",
+        "--collision.check-junctions",
+        "--time-to-teleport",
+        "-1",
+        "--no-step-log",
+        "--no-warnings",
+    ]
+    if s["fcd_output"]:
+        args += ["--fcd-output", str(out_dir / "fcd.xml")]
+    return args + list(s["sumo_args"])
+
+
+def _add_agents(conn, scenario: Scenario) -> list[str]:
+    """The agents as SUMO vehicles, departing now on the scenario's route, slot 0 in front."""
+    s, agents = scenario.sumo, scenario.agents
+    route = s.get("route")
+    if route is None:
+        route = "rect_platoon_route"
+        conn.route.add(route, s["route_edges"])
+    elif route not in conn.route.getIDList():
+        raise SumoError(f"sumo.route: route {route!r} is not in the route files")
+    types = set(conn.vehicletype.getIDList())
+    ids = []
+    for k in range(agents.n):
+        vtype = s["vtype"]
+        if vtype not in types or vtype == "rect_agent":
+            # a vType per size, made from the scenario's agents
+            vtype = f"rect_agent_{agents.length_m[k]:g}x{agents.width_m[k]:g}"
+            if vtype not in types:
+                conn.vehicletype.copy("DEFAULT_VEHTYPE", vtype)
+                conn.vehicletype.setLength(vtype, float(agents.length_m[k]))
+                conn.vehicletype.setWidth(vtype, float(agents.width_m[k]))
+                types.add(vtype)
+        vid = f"{s['vehicle_prefix']}{k}"
+        pos = s["depart_pos_m"] - k * s["depart_spacing_m"]
+        if pos < 0:
+            raise SumoError(
+                f"sumo.depart_pos_m: agent {k} would depart at {pos:g} m, before its lane starts"
+            )
+        conn.vehicle.add(
+            vid,
+            route,
+            typeID=vtype,
+            depart="now",
+            departLane=str(s["depart_lane"]),
+            departPos=repr(pos),
+            departSpeed="0",
+        )
+        ids.append(vid)
+    return ids
+
+
+def _wait_for_departure(conn, ids):
+    t_end = conn.simulation.getTime() + DEPART_TIMEOUT_S
+    while True:
+        conn.simulationStep()
+        missing = set(ids) - set(conn.vehicle.getIDList())
+        if not missing:
+            return
+        if conn.simulation.getTime() >= t_end:
+            raise SumoError(
+                f"sumo.depart_pos_m: agents {sorted(missing)} could not depart in "
+                f"{DEPART_TIMEOUT_S:g} s (lane full, or no room at the departPos)"
+            )
+
+
+def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
+    """Run a SUMO scenario headless; the records are written as the run goes.
+
+    Raises :class:`SumoError` if SUMO cannot start or the agents cannot depart. An interrupt
+    stops the run cleanly (summary ``"interrupted": true``) and is raised again.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    s = scenario.sumo
+    conn = start(sumo_args(scenario, out_dir), api=s["api"])
+    recorder = None
+    platoon = None
+    interrupted = False
+    wall0 = time.perf_counter()
+    progress = _Progress(scenario.duration_s, quiet)
+    try:
+        ids = _add_agents(conn, scenario)
+        _wait_for_departure(conn, ids)
+        for vid in ids:
+            conn.vehicle.setSpeedMode(vid, 0)
+            conn.vehicle.setLaneChangeMode(vid, 0)
+        if scenario.initial is not None:
+            write_poses(conn, ids, scenario.initial, scenario.agents.length_m)
+            conn.simulationStep()
+        formation = scenario.formation
+        if s["follow_route"]:
+            edges = (
+                list(conn.route.getEdges(s["route"])) if "route" in s else list(s["route_edges"])
+            )
+            fx, fy = conn.vehicle.getPosition(ids[0])
+            formation = path_formation_for(
+                conn,
+                formation,
+                edges,
+                formation.speed_mps,
+                s["path_lane_index"],
+                leader_xy=_centre(conn, ids[0], fx, fy),
+            )
+        recorder = Recorder(out_dir)
+        ag = scenario.agents
+        given = scenario.raw.get("agents", {})
+        platoon = Platoon(
+            conn,
+            formation,
+            scenario.params,
+            vehicles=ids,
+            comm_range_m=ag.comm_range_m,
+            sensing_range_m=ag.sensing_range_m,
+            max_speed_mps=ag.max_speed_mps if "max_speed_mps" in given else None,
+            max_turn_rate_radps=ag.max_turn_rate_radps,
+            obstacles=scenario.obstacles,
+            polygon_obstacles=s["polygon_obstacles"],
+            recorder=recorder,
+            log=log,
+        )
+        steps = math.ceil(scenario.duration_s / scenario.step_s - 1e-9)
+        for k in range(steps + 1):
+            platoon.step()  # reads, records and controls at the time SUMO is at now
+            progress.show(platoon.t)
+            if k < steps:
+                conn.simulationStep()
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        progress.done()
+        if recorder is not None:
+            recorder.close()
+        summary = {
+            "scenario": scenario.name,
+            "scenario_file": scenario.path,
+            "net_file": s["net_file"],
+            "seed": scenario.seed,
+            "step_s": scenario.step_s,
+            "duration_s": scenario.duration_s,
+            "wall_time_s": time.perf_counter() - wall0,
+            "interrupted": interrupted,
+        }
+        if platoon is not None:
+            summary.update(platoon.summary())
+            summary["n_agents"] = scenario.agents.n
+        try:
+            if platoon is not None:
+                platoon.close()  # see Platoon.close: closing with off-road vehicles
+            else:
+                for vid in conn.vehicle.getIDList():
+                    conn.vehicle.remove(vid)
+                conn.simulationStep()
+            conn.close()
+        except Exception:  # noqa: BLE001 - SUMO may already be gone; the records are kept
+            pass
+        if platoon is not None:
+            write_summary(out_dir, summary)
+    if interrupted:
+        raise KeyboardInterrupt
+    return RunResult(out_dir, summary)
+
+
+def _centre(conn, vid, fx, fy):
+    x, y, _ = front_to_centre(fx, fy, conn.vehicle.getAngle(vid), conn.vehicle.getLength(vid))
+    return float(x), float(y)
