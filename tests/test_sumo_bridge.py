@@ -18,6 +18,7 @@ from rect_platoon.sumo_bridge import (
     write_poses,
 )
 
+
 def close(conn):
     """Remove the vehicles before closing: libsumo 1.28 segfaults on the next start in this
     process if a vehicle was off-road at close (see Platoon.close)."""
