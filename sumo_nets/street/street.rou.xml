@@ -52,10 +52,10 @@
     <person id="walk_s_1" depart="2" departPos="5">
         <walk from="W2C" to="W2C" arrivalPos="50"/>
     </person>
-    <person id="cross_c_0" depart="3" departPos="192">
+    <person id="cross_c_0" depart="3" departPos="196">
         <walk from="W2C" to="C2W" arrivalPos="8"/>
     </person>
-    <person id="cross_d_0" depart="5" departPos="93">
+    <person id="cross_d_0" depart="5" departPos="96">
         <walk from="C2D" to="E2D" arrivalPos="90"/>
     </person>
     <person id="cross_c_1" depart="10" departPos="4">

@@ -4,7 +4,7 @@
      which puts it over the edge's 2 m sidewalk (lane 0). Lots are
      (endPos - startPos) / roadsideCapacity = 10 m long; a parked car's front bumper stands at
      its lot's end. Lane positions: A0B0_1 x = 5.2 + pos (y = -1.6, lot line y = -4.2);
-     B0B1_1 y = 7.2 + pos (x = 121.6, lot line x = 124.2); B1B2_1 y = 127.2 + pos
+     B0B1_1 y = 11.2 + pos (x = 121.6, lot line x = 124.2); B1B2_1 y = 131.2 + pos
      (x = 121.6, lot line x = 124.2). -->
 <additional>
     <parkingArea id="pa_A0B0" lane="A0B0_1" startPos="55" endPos="95" roadsideCapacity="4"
