@@ -180,9 +180,24 @@ def load(path, _seen=None) -> Scenario:
         if _seen is not None and str(base_path.resolve()) in _seen:
             raise ScenarioError(f"{path}: scenario.extends: {base} extends itself")
         seen = (_seen or set()) | {str(Path(path).resolve())}
-        raw = _merge(load(base_path, _seen=seen).raw, raw)
+        base_raw = load(base_path, _seen=seen).raw
+        _absolute_sumo_paths(base_raw, base_path)  # a base's files are relative to the base
+        raw = _merge(base_raw, raw)
         raw["scenario"].pop("extends", None)
     return build(raw, path)
+
+
+def _absolute_sumo_paths(raw: dict, path) -> None:
+    table = raw.get("sumo")
+    if not isinstance(table, dict):
+        return
+    here = Path(path).parent
+    for key in ("net_file", "route_files", "additional_files"):
+        v = table.get(key)
+        if isinstance(v, str):
+            table[key] = str((here / v).resolve())
+        elif isinstance(v, list):
+            table[key] = [str((here / f).resolve()) if isinstance(f, str) else f for f in v]
 
 
 def _merge(base: dict, top: dict) -> dict:

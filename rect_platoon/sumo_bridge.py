@@ -36,8 +36,10 @@ class SumoError(RuntimeError):
 
 # ----- conventions -----------------------------------------------------------------------------
 def sumo_angle_deg_to_heading_rad(angle_deg):
-    """SUMO navigation degrees (0 = +y, clockwise) -> radians counter-clockwise from +x."""
-    return np.pi / 2 - np.radians(angle_deg)
+    """SUMO navigation degrees (0 = +y, clockwise) -> radians counter-clockwise from +x, in
+    (-pi, pi]."""
+    h = np.pi / 2 - np.radians(angle_deg)
+    return np.pi - np.mod(np.pi - h, 2 * np.pi)
 
 
 def heading_rad_to_sumo_angle_deg(heading_rad):
@@ -142,6 +144,7 @@ def start(args, api: str = "libsumo", label: str | None = None):
     carrying SUMO's own first error line.
     """
     binary = sumo_binary(gui=api == "traci-gui")
+    _preflight(sumo_binary(), args)
     if api == "libsumo":
         import libsumo as conn
     elif api in ("traci", "traci-gui"):
@@ -159,6 +162,42 @@ def start(args, api: str = "libsumo", label: str | None = None):
         message = str(e).strip().splitlines()
         raise SumoError(message[0] if message else f"SUMO did not start: {type(e).__name__}")
     return conn
+
+
+_INPUT_OPTIONS = ("-n", "--net-file", "-r", "--route-files", "-a", "--additional-files", "-c")
+
+
+def _preflight(binary, args) -> None:
+    """Load the inputs once in a separate sumo process and report its first error.
+
+    libsumo runs in this process, and a network SUMO cannot parse crashes it (measured with
+    1.28: a truncated .net.xml segfaults sumo and libsumo alike), so the inputs are tried
+    where a crash costs nothing.
+    """
+    import subprocess
+
+    inputs = []
+    for k, a in enumerate(args[:-1]):
+        if a in _INPUT_OPTIONS:
+            inputs += [a, args[k + 1]]
+    if not inputs:
+        return
+    res = subprocess.run(
+        [binary, *inputs, "--end", "0", "--no-step-log", "--no-warnings"],
+        capture_output=True,
+        text=True,
+    )
+    if res.returncode == 0:
+        return
+    lines = [ln.strip() for ln in (res.stderr + res.stdout).splitlines() if ln.strip()]
+    errors = [ln for ln in lines if ln.startswith("Error")]
+    if errors:
+        raise SumoError(errors[0].removeprefix("Error: "))
+    net = next((args[k + 1] for k, a in enumerate(args[:-1]) if a in ("-n", "--net-file")), "")
+    raise SumoError(
+        f"SUMO cannot load its inputs (it crashed with exit code {res.returncode}); "
+        f"is {net or 'the network'} a valid .net.xml?"
+    )
 
 
 def _exceptions():
@@ -179,7 +218,14 @@ def route_path(conn, edges, lane_index: int = 0) -> np.ndarray:
     junctions along SUMO's own internal lanes (the connection's via lanes), so it turns as a
     vehicle would.
     """
+    return _route_geometry(conn, edges, lane_index)[0]
+
+
+def _route_geometry(conn, edges, lane_index: int = 0):
+    """The route's polyline, and its junction links: (arc_m of the stop line, from-lane ID,
+    to-lane ID) for each edge-to-edge connection it takes."""
     points: list[tuple[float, float]] = []
+    links_taken: list[tuple[float, str, str]] = []
     edges = list(edges)
     if not edges:
         raise SumoError("route: expected at least one edge")
@@ -191,28 +237,42 @@ def route_path(conn, edges, lane_index: int = 0) -> np.ndarray:
             raise SumoError(f"route: edge {edge!r} is not in the network") from None
         if lane is None or not lane.startswith(f"{edge}_"):
             lane = f"{edge}_{min(lane_index, n_lanes - 1)}"
+        if k + 1 < len(edges):
+            nxt = edges[k + 1]
+            if not any(x[0].startswith(f"{nxt}_") for x in conn.lane.getLinks(lane)):
+                # this lane does not go on to the next edge: the nearest lane that does
+                order = sorted(range(n_lanes), key=lambda j: abs(j - int(lane.rsplit("_", 1)[1])))
+                for j in order:
+                    cand = f"{edge}_{j}"
+                    if any(x[0].startswith(f"{nxt}_") for x in conn.lane.getLinks(cand)):
+                        lane = cand
+                        break
         points += conn.lane.getShape(lane)
         if k + 1 == len(edges):
             break
-        nxt = edges[k + 1]
-        links = [link for link in conn.lane.getLinks(lane) if link[0].startswith(f"{nxt}_")]
-        if not links:  # this lane does not go on to the next edge: any lane of the edge that does
-            for j in range(n_lanes):
-                cand = [x for x in conn.lane.getLinks(f"{edge}_{j}") if x[0].startswith(f"{nxt}_")]
-                if cand:
-                    links = cand
-                    break
+        links = [x for x in conn.lane.getLinks(lane) if x[0].startswith(f"{nxt}_")]
         if not links:
             raise SumoError(f"route: edge {edge!r} does not lead to edge {nxt!r}")
         want = f"{nxt}_{lane_index}"
         link = next((x for x in links if x[0] == want), links[0])
+        links_taken.append((_arc_length(points), lane, link[0]))
         via = link[4]
         while via:  # internal lanes, possibly several in a row
             points += conn.lane.getShape(via)
             inner = conn.lane.getLinks(via)
             via = inner[0][4] if inner else ""
         lane = link[0]
-    return np.asarray(points, dtype=float)
+    return np.asarray(points, dtype=float), links_taken
+
+
+def _arc_length(points) -> float:
+    p = np.asarray(points, dtype=float)
+    return float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) > 1 else 0.0
+
+
+STOP_STATES = (
+    "ryu"  # SUMO link states a road-following reference stops for: red, yellow, red-yellow
+)
 
 
 # ----- the plug-in --------------------------------------------------------------------------------
@@ -261,6 +321,16 @@ class Platoon:
         obstacles; ``polygon_types`` restricts them to those types.
     recorder : a :class:`~rect_platoon.recording.Recorder` to write trajectories.csv and
         obstacles.csv as the run goes, or None.
+    yield_on_road : for a road-following formation (one with ``set_speed``, a
+        :class:`PathFormation`): the reference drives like a car. Choice (the paper's
+        reference ignores what is ahead): each step its speed is the largest, up to the
+        formation's speed, that keeps every slot's reference ``standstill_gap_m`` plus half a
+        vehicle length behind the first obstacle in its lane within ``headway_s`` (a vehicle,
+        a pedestrian on a crossing, anything within half a vehicle width plus
+        ``lane_margin_m`` of the lane's line), and it speeds up at most at the vehicles' vType
+        accel. So a platoon queues behind slower traffic and waits for crossing pedestrians
+        instead of going round them through the oncoming lane, and Algorithm 1 is left with
+        what does stand in the way.
     log : called with each :class:`Event` (default: nothing).
     """
 
@@ -282,6 +352,10 @@ class Platoon:
         polygon_types=None,
         recorder: Recorder | None = None,
         log=None,
+        yield_on_road: bool = True,
+        headway_s: float = 1.0,
+        standstill_gap_m: float = 2.0,
+        lane_margin_m: float = 0.5,
     ):
         if sum(x is not None for x in (vehicles, prefix, vtype)) != 1:
             raise ValueError("vehicles, prefix, vtype: expected exactly one of them")
@@ -314,6 +388,12 @@ class Platoon:
         self.recorder = recorder
         self.log = log or (lambda event: None)
         self.errors = _exceptions()
+        self.yield_on_road = yield_on_road and hasattr(formation, "set_speed")
+        self.headway_s, self.standstill_gap_m = headway_s, standstill_gap_m
+        self.lane_margin_m = lane_margin_m
+        self.reference_speed_mps = getattr(formation, "speed_mps", 0.0)
+        self._accel: dict[str, float] = {}
+        self.reference_held_s = 0.0  # time the road reference ran below its speed
 
         self.ids: list[str] = []  # controlled now, in slot order
         self._controlled: set[str] = set()
@@ -388,6 +468,8 @@ class Platoon:
             self.steps += 1
             return
         obstacles = self._gather(present, q, t)
+        if self.yield_on_road:
+            self._regulate_reference(t, dt, obstacles)
         cmd_q, substeps, first = self._control(t, q, dt, obstacles)
         self.substeps += substeps
         self.steps += 1
@@ -452,6 +534,7 @@ class Platoon:
             conn.vehicle.setSpeedMode(vid, 0)
             conn.vehicle.setLaneChangeMode(vid, 0)
             self._limits[vid] = float(conn.vehicle.getMaxSpeed(vid))
+            self._accel[vid] = float(conn.vehicle.getAccel(vid))
             self.ids.append(vid)
             self.slots.append(slot)
             self._event(t, vid, f"picked up (slot {slot})")
@@ -635,6 +718,33 @@ class Platoon:
             self._polygons[pid] = rect
         return {pid: r for pid, r in self._polygons.items() if r is not None}
 
+    def _regulate_reference(self, t, dt, obstacles: Obstacles) -> None:
+        """The road-following reference slows for what is in its lanes (see yield_on_road)."""
+        f = self.formation
+        length, width = float(self.length_m.max()), float(self.width_m.max())
+        stop = length / 2 + self.standstill_gap_m
+        look = f.speed_mps * self.headway_s + stop + 1.0
+        stops = [arc for arc, link in f.links if self._link_state(link) in STOP_STATES]
+        free = f.clear_distance_m(
+            t, obstacles.rects, obstacles.circles, width / 2 + self.lane_margin_m, look, stops
+        )
+        d = float(free[np.asarray(self.slots)].min()) - stop
+        v = min(f.speed_mps, max(0.0, d / self.headway_s))
+        accel = min(self._accel[v_id] for v_id in self.ids)
+        v = min(v, self.reference_speed_mps + accel * dt)
+        f.set_speed(t, v)
+        self.reference_speed_mps = v
+        if v < f.speed_mps - 1e-9:
+            self.reference_held_s += dt
+
+    def _link_state(self, link) -> str:
+        """The signal state of the junction link (from-lane, to-lane) now ("" if none)."""
+        from_lane, to_lane = link
+        for x in self.conn.lane.getLinks(from_lane):
+            if x[0] == to_lane:
+                return x[5]
+        return ""
+
     # ----- control and records ------------------------------------------------------------
     def _control(self, t, q, dt, obstacles):
         ctl = self.controller
@@ -704,6 +814,7 @@ class Platoon:
             "events": [str(e) for e in self.events],
             "vehicles_lost": sorted(self.dropped),
             "obstacles_seen": _count(self.obstacles_seen.values()),
+            "reference_held_s": self.reference_held_s,
         }
         if self.last_command is not None and self.ids:
             pos, head = formation_errors(self.last_q, self.last_command.q_formation)
@@ -735,9 +846,15 @@ def _count(values) -> dict:
 
 
 def path_formation_for(conn, shape, edges, speed_mps, lane_index=0, leader_xy=None):
-    """A :class:`PathFormation` along a SUMO route, its origin where the leader is now."""
-    path = route_path(conn, edges, lane_index)
+    """A :class:`PathFormation` along a SUMO route, its origin where the leader is now.
+
+    Its ``links`` are the junction links the route takes, (stop line arc_m, (from-lane,
+    to-lane)): a :class:`Platoon` stops the reference at those whose signal shows red.
+    """
+    path, links = _route_geometry(conn, edges, lane_index)
     start = 0.0
     if leader_xy is not None:
         start = float(shapely.LineString(path).project(shapely.Point(*leader_xy)))
-    return PathFormation(shape, path, speed_mps, start_m=start)
+    return PathFormation(
+        shape, path, speed_mps, start_m=start, links=[(a, (f, t)) for a, f, t in links]
+    )

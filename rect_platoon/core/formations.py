@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .geometry import point_rect
+
 TRANSLATING = ("line", "lattice", "column", "v", "figure_eight", "points")
 ROTATING = ("circle", "multicircle")
 KINDS = TRANSLATING + ROTATING
@@ -166,13 +168,22 @@ class PathFormation:
     arc length s + x_i, moved y_i along the path's left normal there.
 
     The path's heading is made continuous (Choice: a polyline's heading jumps at every
-    vertex): it is the segment heading at each segment's midpoint, interpolated linearly in arc
-    length between midpoints, and it is that heading that carries the lateral offset and is
-    every agent's heading reference. Before the start and past the end the path goes on
-    straight. qdot is exact for this curve.
+    vertex): it is each segment's heading, turned linearly in arc length to the next one's over
+    ``blend_m`` either side of their vertex (less where a segment is shorter: then it turns
+    between the segments' midpoints, as along a lane's curve through a junction); it is that
+    heading that carries the lateral offset and is every agent's heading reference. Before the
+    start and past the end the path goes on straight. qdot is exact for this curve.
     """
 
-    def __init__(self, shape: Formation, path_xy, speed_mps: float, start_m: float = 0.0):
+    def __init__(
+        self,
+        shape: Formation,
+        path_xy,
+        speed_mps: float,
+        start_m: float = 0.0,
+        links=(),
+        blend_m: float = 2.0,
+    ):
         if shape.kind not in TRANSLATING:
             raise ValueError(f"kind: a path carries a translating shape, got {shape.kind!r}")
         if not speed_mps >= 0:
@@ -184,6 +195,7 @@ class PathFormation:
             raise ValueError("path_xy: expected at least two distinct points")
         d = np.diff(p, axis=0)
         self.n = shape.n
+        self.links = tuple(links)  # (arc_m, label): where the path crosses a junction
         self.offsets = shape._offsets.copy()
         self.speed_mps = float(speed_mps)
         self.start_m = float(start_m)
@@ -193,29 +205,89 @@ class PathFormation:
         self.length_m = float(self.arc[-1])
         self.seg_dir = d / self.seg_len[:, None]
         self.seg_heading = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
-        self.mid = (self.arc[:-1] + self.arc[1:]) / 2
+        # heading knots: the heading turns from one segment's to the next's over at most
+        # blend_m either side of their common vertex (at most half of either segment)
+        w = np.minimum(blend_m, np.minimum(self.seg_len[:-1], self.seg_len[1:]) / 2)
+        inner = self.arc[1:-1]
+        ks = np.empty(2 * len(inner))
+        kh = np.empty(2 * len(inner))
+        ks[0::2], ks[1::2] = inner - w, inner + w
+        kh[0::2], kh[1::2] = self.seg_heading[:-1], self.seg_heading[1:]
+        if not len(inner):
+            ks, kh = np.array([0.0]), self.seg_heading[:1]
+        self.knot_s, self.knot_h = ks, kh
         # the origin stops when the foremost reference reaches the end
         self.stop_m = max(self.start_m, self.length_m - float(self.offsets[:, 0].max()))
+        self._t_k, self._s_k, self._v_k = 0.0, self.start_m, self.speed_mps
 
     def origin_m(self, t: float) -> tuple[float, float]:
         """Arc length of the shape's origin at time t, and its rate."""
-        s = self.start_m + self.speed_mps * t
+        s = self._s_k + self._v_k * (t - self._t_k)
         if s >= self.stop_m:
             return self.stop_m, 0.0
-        return s, self.speed_mps
+        return s, self._v_k
+
+    def set_speed(self, t: float, speed_mps: float) -> None:
+        """From time t on, the origin moves at ``speed_mps`` (a co-simulation slows the
+        reference for what stands on the road ahead; see :meth:`clear_distance_m`)."""
+        if not speed_mps >= 0:
+            raise ValueError(f"speed_mps: expected a non-negative speed, got {speed_mps}")
+        self._s_k, _ = self.origin_m(t)
+        self._t_k = t
+        self._v_k = float(speed_mps)
+
+    def clear_distance_m(
+        self, t, rects, circles, half_width_m, lookahead_m, stops_m=(), step_m=0.5
+    ):
+        """How far ahead along the path each slot's reference has a free lane.
+
+        The lane of slot i is the path at its lateral offset, ``half_width_m`` to either side;
+        it is blocked where a rectangle (rows x, y, heading, length, width) or a circle (x, y,
+        radius) whose centre is ahead of the slot's reference comes within ``half_width_m`` of
+        it. ``stops_m``: arc lengths of stop lines (a red signal) that every slot not yet past
+        them stops at. Returns (n,) distances (``lookahead_m`` where nothing blocks), sampled
+        every ``step_m``.
+        """
+        s0, _ = self.origin_m(t)
+        ahead = np.arange(step_m, lookahead_m + step_m / 2, step_m)
+        s = s0 + self.offsets[:, 0][:, None] + ahead[None, :]  # (n, m)
+        y = self.offsets[:, 1][:, None]
+        c, _ = self.centre_at(s)
+        h, _ = self.heading_at(s)
+        px = c[..., 0] - y * np.sin(h)
+        py = c[..., 1] + y * np.cos(h)
+        # only what is ahead of a slot's reference blocks it: a vehicle beside or behind it
+        # (queued behind the platoon, waiting in the junction it turns through) does not
+        ref, _ = self.reference(t)
+        fwd = np.stack([np.cos(ref[:, 2]), np.sin(ref[:, 2])], axis=-1)
+        blocked = np.zeros(s.shape, dtype=bool)
+        for x, yy, hh, L, W in np.asarray(rects, dtype=float).reshape(-1, 5):
+            ahead_of = ((np.array([x, yy]) - ref[:, :2]) * fwd).sum(axis=1) > 0
+            near = point_rect(px, py, x, yy, hh, L, W).dist < half_width_m
+            blocked |= near & ahead_of[:, None]
+        for x, yy, r in np.asarray(circles, dtype=float).reshape(-1, 3):
+            ahead_of = ((np.array([x, yy]) - ref[:, :2]) * fwd).sum(axis=1) > 0
+            blocked |= (np.hypot(px - x, py - yy) - r < half_width_m) & ahead_of[:, None]
+        first = np.where(blocked.any(axis=1), np.argmax(blocked, axis=1), len(ahead))
+        free = np.where(first < len(ahead), first * step_m, lookahead_m)
+        s_slot = s0 + self.offsets[:, 0]
+        for a in stops_m:
+            before = s_slot <= a
+            free = np.where(before, np.minimum(free, a - s_slot), free)
+        return free
 
     def heading_at(self, s):
         """The continuous path heading at arc lengths s, and its derivative d heading / ds."""
         s = np.asarray(s, dtype=float)
-        mid, hd = self.mid, self.seg_heading
-        if len(mid) == 1:
-            return np.full(s.shape, hd[0]), np.zeros(s.shape)
-        k = np.clip(np.searchsorted(mid, s) - 1, 0, len(mid) - 2)
-        slope = (hd[k + 1] - hd[k]) / (mid[k + 1] - mid[k])
-        inside = (s >= mid[0]) & (s <= mid[-1])
-        outside = np.where(s < mid[0], hd[0], hd[-1])
-        heading = np.where(inside, hd[k] + slope * (s - mid[k]), outside)
-        return heading, np.where(inside, slope, 0.0)
+        ks, kh = self.knot_s, self.knot_h
+        heading = np.interp(s, ks, kh)
+        if len(ks) < 2:
+            return heading, np.zeros(s.shape)
+        k = np.clip(np.searchsorted(ks, s, side="right") - 1, 0, len(ks) - 2)
+        span = ks[k + 1] - ks[k]
+        inside = (s >= ks[0]) & (s < ks[-1]) & (span > 0)
+        slope = np.where(inside, (kh[k + 1] - kh[k]) / np.where(span > 0, span, 1.0), 0.0)
+        return heading, slope
 
     def centre_at(self, s):
         """Points of the polyline at arc lengths s (straight on beyond both ends), and d/ds."""

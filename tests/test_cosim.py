@@ -1,0 +1,176 @@
+"""The SUMO co-simulation, run for real (libsumo and traci): the paper's runs in SUMO against
+the kinematic backend, the street and town scenarios, and the runner's errors.
+
+Safety is checked by the shapely oracle on the written CSVs; SUMO's own collision count must
+be 0 as well.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import sumolib
+from oracle import min_gaps
+
+from rect_platoon import cli
+from rect_platoon.runner import run
+from rect_platoon.scenario import load
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+PAPER = ("lattice", "circle", "multicircle", "line_obstacles")
+STEPS = (0.1, 0.5)
+
+
+def _check_safe(out, summary, n):
+    aa, ao = min_gaps(out)  # shapely, on the CSVs
+    assert aa > 0 and ao > 0, (aa, ao)
+    assert summary["sumo_collision_count"] == 0, summary["sumo_collisions"]
+    assert summary["vehicles_lost"] == []
+    assert len(summary["controlled_at_end"]) == n
+    return aa, ao
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", (0, 1, 2))
+@pytest.mark.parametrize("step", STEPS)
+@pytest.mark.parametrize("name", PAPER)
+def test_paper_runs_in_sumo_match_the_kinematic_backend(name, step, seed, tmp_path):
+    kin = load(SCENARIOS / f"paper_{name}.toml").with_overrides(seed=seed, step_s=step)
+    sumo = load(SCENARIOS / f"sumo_paper_{name}.toml").with_overrides(seed=seed, step_s=step)
+    assert np.allclose(kin.initial, sumo.initial)  # the same start, drawn from the same seed
+    k = run(kin, tmp_path / "kinematic").summary
+    s = run(sumo, tmp_path / "sumo").summary
+    _check_safe(tmp_path / "sumo", s, kin.agents.n)
+    assert s["backend"] == "sumo" and k["backend"] == "kinematic"
+    assert k["formation_time_s"] is not None and s["formation_time_s"] is not None
+    assert abs(s["formation_time_s"] - k["formation_time_s"]) <= 0.1 * k["formation_time_s"]
+    assert s["min_agent_gap_m"] > 0
+    if name == "line_obstacles":
+        assert s["min_obstacle_gap_m"] > 0
+        # the five obstacles are SUMO polygons too (sumo-gui draws them)
+        assert s["obstacles_seen"] == {"scenario": 5}
+
+
+def _trajectories(out):
+    return pd.read_csv(out / "trajectories.csv"), pd.read_csv(out / "obstacles.csv")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", (0, 1, 2))
+@pytest.mark.parametrize("step", STEPS)
+def test_street_platoon_passes_parked_cars_and_pedestrians(step, seed, tmp_path):
+    sc = load(SCENARIOS / "street_parked_pedestrians.toml").with_overrides(seed=seed, step_s=step)
+    summary = run(sc, tmp_path).summary
+    _check_safe(tmp_path, summary, 4)
+    traj, obs = _trajectories(tmp_path)
+    seen = summary["obstacles_seen"]
+    assert seen["parked"] == 5 and seen["pedestrian"] >= 4
+    # back in formation (0.5 m) by the end
+    assert summary["final_max_position_error_m"] <= 0.5
+    end = traj[traj.time_s == traj.time_s.max()]
+    parked = obs[obs.source == "parked"]
+    assert end.x_m.min() > parked.x_m.max() + 10  # every car is past every parked car
+    crossing = obs[(obs.source == "pedestrian") & obs.obstacle_id.str.startswith("cross_")]
+    assert end.x_m.min() > crossing.x_m.max() + 5  # ... and past both zebras
+    # pedestrians really crossed in front of it: one was on the carriageway less than 6 m
+    # ahead of a car ...
+    both = traj.merge(crossing, on="time_s", suffixes=("", "_p"))
+    ahead = both[(both.y_m_p.abs() < 6.4) & (both.x_m_p > both.x_m)]
+    assert np.hypot(ahead.x_m - ahead.x_m_p, ahead.y_m - ahead.y_m_p).min() < 6.0
+    # ... and the platoon waited for them: its reference was held back, and the leader reached
+    # the second zebra later than the formation's speed alone would have brought it there
+    assert summary["reference_held_s"] > 0
+    lead = traj[traj.agent_id == "platoon.0"]
+    x0, speed = lead.x_m.iloc[0], sc.formation.speed_mps
+    t_300 = lead[lead.x_m >= 300].time_s.min()
+    assert t_300 > (300 - x0) / speed
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", (0, 1, 2))
+@pytest.mark.parametrize("step", STEPS)
+def test_town_platoon_turns_through_junctions_among_traffic(step, seed, tmp_path):
+    sc = load(SCENARIOS / "town_platoon.toml").with_overrides(seed=seed, step_s=step)
+    summary = run(sc, tmp_path).summary
+    _check_safe(tmp_path, summary, 4)
+    traj, obs = _trajectories(tmp_path)
+    assert summary["obstacles_seen"].get("vehicle", 0) >= 5  # real traffic came near
+    assert summary["obstacles_seen"]["parked"] >= 4
+    net = sumolib.net.readNet(sc.sumo["net_file"])
+    # every car drives through the junctions of its route, found by SUMO's own geometry
+    passed = set()
+    for node in net.getNodes():
+        x, y = node.getCoord()
+        near = np.hypot(traj.x_m - x, traj.y_m - y) < 8.0
+        if near.any() and traj[near].agent_id.nunique() == 4:
+            passed.add(node.getID())
+    assert {"B0", "B1", "B2"} <= passed
+    assert summary["final_max_position_error_m"] <= 0.5
+
+
+def test_sumo_run_writes_the_records(tmp_path):
+    sc = load(SCENARIOS / "sumo_paper_circle.toml").with_overrides(duration_s=2.0)
+    summary = run(sc, tmp_path).summary
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk["backend"] == "sumo" and on_disk["steps"] == summary["steps"] == 21
+    assert Path(on_disk["net_file"]).is_file()
+    traj = pd.read_csv(tmp_path / "trajectories.csv")
+    assert traj.agent_id.nunique() == 15 and traj.time_s.nunique() == 21
+    assert traj.time_s.iloc[0] == 0.0 and traj.time_s.max() == pytest.approx(2.0)
+
+
+# ----- errors: one line, exit code 2 --------------------------------------------------------------
+def _scenario_with(tmp_path, base="sumo_paper_circle", **sumo):
+    lines = [
+        "[scenario]",
+        'extends = "' + str(SCENARIOS / f"{base}.toml") + '"',
+        "duration_s = 1.0",
+        "[sumo]",
+    ]
+    lines += [f"{k} = {json.dumps(v)}" for k, v in sumo.items()]
+    path = tmp_path / "s.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_unloadable_network_is_one_line_and_exit_2(tmp_path, capsys):
+    bad = tmp_path / "bad.net.xml"
+    bad.write_text("<net><garbage")  # a truncated file: SUMO itself segfaults on it
+    path = _scenario_with(tmp_path, net_file=str(bad))
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "bad.net.xml" in err
+    nonet = tmp_path / "x.net.xml"
+    nonet.write_text("<additional/>")
+    path = _scenario_with(tmp_path, net_file=str(nonet))
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "network" in err
+
+
+def test_missing_network_file_and_unknown_route_are_scenario_errors(tmp_path, capsys):
+    path = _scenario_with(tmp_path, net_file="nowhere.net.xml")
+    assert cli.main(["run", str(path), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "sumo.net_file" in err and "nowhere.net.xml" in err and len(err.splitlines()) == 1
+    path = _scenario_with(tmp_path, base="street_parked_pedestrians", route="no_such_route")
+    assert cli.main(["run", str(path), "--quiet", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "sumo.route" in err and len(err.splitlines()) == 1
+
+
+def test_missing_sumo_binary_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
+    import shutil
+    import sys
+
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    monkeypatch.setitem(sys.modules, "sumo", None)  # no eclipse-sumo wheel either
+    path = SCENARIOS / "sumo_paper_circle.toml"
+    assert cli.main(["run", str(path), "--quiet", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "SUMO binary not found" in err

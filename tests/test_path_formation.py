@@ -1,0 +1,125 @@
+"""PathFormation: a translating shape carried along a road's polyline (pure, no SUMO)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+
+from rect_platoon.core.formations import Formation, PathFormation, Subset
+from rect_platoon.core.potentials import wrap_angle
+
+L_PATH = np.array([[0.0, 0.0], [50.0, 0.0]] + [
+    [50.0 + 10 * np.sin(a), 10 - 10 * np.cos(a)] for a in np.linspace(0, np.pi / 2, 12)[1:]
+] + [[60.0, 60.0]])  # fmt: skip  # east, a quarter circle of radius 10 to the left, north
+
+
+def test_straight_path_is_the_plain_translating_formation():
+    for kind in ("column", "line", "lattice", "v"):
+        shape = Formation(kind, 5, speed_mps=3.0, spacing_m=4.0)
+        path = PathFormation(shape, [[-500.0, 0.0], [500.0, 0.0]], 3.0, start_m=500.0)
+        for t in (0.0, 1.3, 7.0):
+            q, qd = path.reference(t)
+            q0, qd0 = shape.reference(t)
+            assert np.allclose(q, q0, atol=1e-9) and np.allclose(qd, qd0, atol=1e-9)
+
+
+def test_qdot_is_the_time_derivative_on_a_curved_road():
+    shape = Formation("lattice", 6, spacing_m=3.0, inner_radius_m=3.0, outer_radius_m=5.0)
+    path = PathFormation(shape, L_PATH, 4.0, start_m=20.0)
+    rng = np.random.default_rng(3)
+    h = 1e-6
+    for t in rng.uniform(0, 20, 40):
+        q, qd = path.reference(t)
+        qp, _ = path.reference(t + h)
+        qm, _ = path.reference(t - h)
+        fd = (qp - qm) / (2 * h)
+        fd[:, 2] = wrap_angle(qp[:, 2] - qm[:, 2]) / (2 * h)
+        assert np.allclose(fd, qd, atol=1e-4), t
+
+
+def test_references_follow_the_road_and_its_heading():
+    shape = Formation("line", 3, spacing_m=3.0, first_offset_m=-6.0)  # y = -3, 0, +3
+    path = PathFormation(shape, L_PATH, 5.0)
+    line = shapely.LineString(L_PATH)
+    for t in np.linspace(0, 16, 81):
+        q, _ = path.reference(t)
+        # the middle agent is on the road's centre line, the others 3 m to either side of it
+        d = [line.distance(shapely.Point(*p)) for p in q[:, :2]]
+        assert d[1] == pytest.approx(0.0, abs=0.2)
+        assert d[0] == pytest.approx(3.0, abs=0.2) and d[2] == pytest.approx(3.0, abs=0.2)
+        # left is left: agent 3 (y = +3) is on the left of the direction of travel
+        fwd = np.array([np.cos(q[1, 2]), np.sin(q[1, 2])])
+        rel = q[2, :2] - q[1, :2]
+        assert fwd[0] * rel[1] - fwd[1] * rel[0] > 0
+    q0, _ = path.reference(0.0)
+    q16, _ = path.reference(16.0)
+    assert q0[:, 2] == pytest.approx(0.0) and q16[:, 2] == pytest.approx(np.pi / 2)
+
+
+def test_heading_has_no_jumps():
+    path = PathFormation(Formation("column", 3, spacing_m=8.0), L_PATH, 5.0, start_m=16.0)
+    t = np.linspace(0, 14, 2801)
+    h = np.array([path.reference(x)[0][:, 2] for x in t])
+    assert np.abs(np.diff(h, axis=0)).max() < 0.01  # at 5 m/s, 0.025 m apart
+
+
+def test_stops_at_the_end_of_the_road():
+    path = PathFormation(Formation("column", 3, spacing_m=8.0), L_PATH, 5.0, start_m=10.0)
+    end = path.length_m
+    q, qd = path.reference(1000.0)
+    assert np.allclose(qd, 0.0)
+    assert np.hypot(*(q[0, :2] - L_PATH[-1])) < 1e-9  # the foremost reference at the end
+    assert path.origin_m(1000.0) == (end, 0.0)
+
+
+def test_set_speed_is_continuous_and_can_stop():
+    path = PathFormation(Formation("column", 2, spacing_m=8.0), L_PATH, 5.0, start_m=10.0)
+    before, _ = path.reference(2.0)
+    path.set_speed(2.0, 0.0)
+    after, qd = path.reference(2.0)
+    assert np.allclose(before, after) and np.allclose(qd, 0.0)
+    assert np.allclose(path.reference(9.0)[0], after)
+    path.set_speed(9.0, 2.0)
+    assert path.origin_m(10.0) == pytest.approx((22.0, 2.0))
+    with pytest.raises(ValueError, match="speed_mps"):
+        path.set_speed(10.0, -1.0)
+
+
+def test_clear_distance_sees_what_is_in_the_lane_ahead_only():
+    shape = Formation("column", 2, spacing_m=10.0)  # slot 0 at s, slot 1 at s - 10
+    path = PathFormation(shape, [[0.0, 0.0], [200.0, 0.0]], 5.0, start_m=50.0)
+    car_ahead = [70.0, 0.0, 0.0, 5.0, 1.8]  # its back at x = 67.5
+    car_beside = [50.0, 3.2, 0.0, 5.0, 1.8]  # the next lane
+    car_behind = [44.0, 0.0, 0.0, 5.0, 1.8]  # between the two slots' references (40, 50)
+    free = path.clear_distance_m(0.0, [car_ahead, car_beside], [], 1.4, 40.0)
+    # the lane is blocked 1.4 m before the car's back: 67.5 - 1.4 - 50 = 16.1 (0.5 m samples)
+    assert free[0] == pytest.approx(16.0, abs=0.5) and free[1] == pytest.approx(26.0, abs=0.5)
+    free = path.clear_distance_m(0.0, [car_behind], [], 1.4, 40.0)
+    assert free[0] == 40.0  # it is behind slot 0 ...
+    assert free[1] < 3.0  # ... and ahead of slot 1
+    pedestrian = [55.0, 0.5, 0.26]
+    free = path.clear_distance_m(0.0, [], [pedestrian], 1.4, 40.0)
+    assert free[0] == pytest.approx(55.0 - 0.26 - 1.4 * np.cos(0.3) - 50.0, abs=0.6)
+    # a red signal's stop line at s = 60 stops both; once past it, it no longer counts
+    free = path.clear_distance_m(0.0, [], [], 1.4, 40.0, stops_m=[60.0])
+    assert free[0] == pytest.approx(10.0) and free[1] == pytest.approx(20.0)
+    free = path.clear_distance_m(0.0, [], [], 1.4, 40.0, stops_m=[45.0])
+    assert free[0] == 40.0 and free[1] == pytest.approx(5.0)
+
+
+def test_subset_takes_the_slots_of_the_vehicles_present():
+    base = Formation("column", 4, speed_mps=2.0, spacing_m=6.0)
+    sub = Subset(base, (0, 3))
+    q, qd = sub.reference(1.5)
+    qb, qdb = base.reference(1.5)
+    assert sub.n == 2 and np.allclose(q, qb[[0, 3]]) and np.allclose(qd, qdb[[0, 3]])
+    with pytest.raises(ValueError, match="slots"):
+        Subset(base, (0, 4))
+
+
+def test_path_needs_a_translating_shape_and_two_points():
+    with pytest.raises(ValueError, match="translating"):
+        PathFormation(Formation("circle", 3), L_PATH, 1.0)
+    with pytest.raises(ValueError, match="two distinct points"):
+        PathFormation(Formation("column", 3), [[1.0, 1.0], [1.0, 1.0]], 1.0)

@@ -1,0 +1,218 @@
+"""The plug-in in a plain user loop, with real SUMO (libsumo and traci): which vehicles it
+takes, vehicles that depart late or are removed by the user, a step the user skips, and one of
+SUMO's own example networks with its own routes."""
+
+from __future__ import annotations
+
+import importlib
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import sumo
+from oracle import min_gaps
+
+from rect_platoon.core.formations import Formation
+from rect_platoon.recording import Recorder
+from rect_platoon.sumo_bridge import (
+    Platoon,
+    SumoError,
+    front_to_centre,
+    path_formation_for,
+    sumo_binary,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+STREET = ROOT / "sumo_nets" / "street"
+OPEN = ROOT / "sumo_nets" / "open_area" / "open_area.net.xml"
+COLLISIONS = [
+    "--collision.action",
+    "warn",
+    "--collision.mingap-factor",
+    "0",
+    "--collision.check-junctions",
+    "--no-step-log",
+    "--no-warnings",
+]
+
+
+def _start(api, args, label):
+    """What a user does: start SUMO with their own files, get a connection."""
+    mod = importlib.import_module(api)
+    if api == "traci":
+        mod.start([sumo_binary(), *args], label=label)
+        return mod.getConnection(label)
+    mod.start([sumo_binary(), *args])
+    return mod
+
+
+def _close(conn, platoon=None):
+    if platoon is not None:
+        platoon.close()  # removes our off-road vehicles (libsumo restarts crash otherwise)
+    conn.close()
+
+
+def _centre(conn, vid):
+    fx, fy = conn.vehicle.getPosition(vid)
+    x, y, _ = front_to_centre(fx, fy, conn.vehicle.getAngle(vid), conn.vehicle.getLength(vid))
+    return float(x), float(y)
+
+
+@pytest.mark.parametrize("api", ["libsumo", "traci"])
+def test_user_loop_prefix_late_departure_and_user_removal(api, tmp_path):
+    args = ["-n", str(STREET / "street.net.xml"), "-r", str(STREET / "street.rou.xml")]
+    args += ["-a", str(STREET / "street.add.xml"), "--step-length", "0.1", *COLLISIONS]
+    conn = _start(api, args, f"loop_{api}")
+    platoon = None
+    try:
+        # the user's own vehicles: two now, one three seconds later
+        for k, (depart, pos) in enumerate((("0", "40"), ("0", "30"), ("3", "20"))):
+            conn.vehicle.add(
+                f"mine.{k}", "platoon_route", typeID="platoon_car", depart=depart,
+                departLane="1", departPos=pos, departSpeed="0",
+            )  # fmt: skip
+        conn.simulationStep()
+        shape = Formation("column", 3, spacing_m=10.0)
+        form = path_formation_for(
+            conn, shape, conn.route.getEdges("platoon_route"), 6.0, lane_index=1,
+            leader_xy=_centre(conn, "mine.0"),
+        )  # fmt: skip
+        events = []
+        platoon = Platoon(
+            conn, form, prefix="mine.", comm_range_m=25.0, sensing_range_m=30.0,
+            recorder=Recorder(tmp_path), log=events.append,
+        )  # fmt: skip
+        for step in range(300):
+            platoon.step()
+            if step == 100:
+                conn.vehicle.remove("mine.1")  # the user's loop takes one away mid-run
+            conn.simulationStep()
+        platoon.recorder.close()
+        summary = platoon.summary()
+    finally:
+        if platoon is not None:
+            _close(conn, platoon)
+        else:
+            conn.close()
+    what = {(e.vehicle_id, e.what.split(":")[0].split(" (")[0]) for e in events}
+    assert {("mine.0", "picked up"), ("mine.1", "picked up"), ("mine.2", "picked up")} <= what
+    assert ("mine.1", "dropped") in what
+    late = next(e for e in events if e.vehicle_id == "mine.2")
+    assert late.time_s >= 2.9  # picked up when it departed, not before
+    assert summary["controlled_at_end"] == ["mine.0", "mine.2"]
+    assert summary["sumo_collision_count"] == 0
+    traj = pd.read_csv(tmp_path / "trajectories.csv")
+    gone = traj[traj.agent_id == "mine.1"].time_s.max()
+    assert 9.9 <= gone <= 10.2  # no row for it after the user removed it
+    assert traj[traj.agent_id == "mine.2"].time_s.min() >= 2.9
+    aa, ao = min_gaps(tmp_path)
+    assert aa > 0 and ao > 0
+    # the two left drive on in their own slots, and mine.2 has caught up with its reference
+    end = traj[traj.time_s == traj.time_s.max()].set_index("agent_id")
+    err = np.hypot(end.x_m - end.form_x_m, end.y_m - end.form_y_m)
+    assert err.max() < 0.5
+
+
+def test_vtype_selection_more_vehicles_than_slots_and_a_skipped_step(tmp_path):
+    conn = _start("libsumo", ["-n", str(OPEN), "--step-length", "0.1", *COLLISIONS], None)
+    platoon = None
+    try:
+        conn.route.add("r", ["WE"])
+        for vtype, size in (("agentX", (3.0, 1.0)), ("other", (5.0, 1.8))):
+            conn.vehicletype.copy("DEFAULT_VEHTYPE", vtype)
+            conn.vehicletype.setLength(vtype, size[0])
+            conn.vehicletype.setWidth(vtype, size[1])
+        for k in range(4):
+            conn.vehicle.add(f"a{k}", "r", typeID="agentX", departPos=str(200 - 10 * k))
+        conn.vehicle.add("b", "r", typeID="other", departPos="20")
+        conn.simulationStep()
+        # three slots in a line abreast, off the road, 20 m north of the lane
+        form = Formation("line", 3, origin_x_m=-100.0, origin_y_m=-280.0, first_offset_m=-6.0)
+        events = []
+        platoon = Platoon(conn, form, vtype="agentX", log=events.append, sensing_range_m=15.0)
+        for step in range(200):
+            if step != 120:  # the user's loop forgets the plug-in once
+                platoon.step()
+            conn.simulationStep()
+        summary = platoon.summary()
+        q = np.array([_centre(conn, v) for v in platoon.ids])
+    finally:
+        _close(conn, platoon) if platoon is not None else conn.close()
+    assert len(platoon.events) == len(events)
+    texts = [str(e) for e in events]
+    assert any("a3" in e and "every formation slot is taken" in e for e in texts)
+    assert any("put back" in e for e in texts)
+    assert summary["vehicles_lost"] == [] and summary["n_agents"] == 3
+    assert summary["controlled_at_end"] == ["a0", "a1", "a2"]
+    ref, _ = form.reference(0.0)
+    assert np.hypot(*(q - ref[:, :2]).T).max() < 0.5  # they reached their off-road places
+
+
+def test_unknown_vehicle_id_is_an_error():
+    conn = _start("libsumo", ["-n", str(OPEN), *COLLISIONS], None)
+    try:
+        conn.route.add("r", ["WE"])
+        conn.vehicle.add("known", "r")
+        with pytest.raises(SumoError, match="unknown vehicle ID 'nobody'"):
+            Platoon(conn, Formation("line", 2), vehicles=["known", "nobody"])
+        with pytest.raises(ValueError, match="exactly one"):
+            Platoon(conn, Formation("line", 2), vehicles=["known"], prefix="k")
+    finally:
+        conn.close()
+
+
+def test_plugin_on_a_sumo_example_network_with_its_own_routes(tmp_path):
+    """SUMO's own fokr_bs_demo (Braunschweig, traffic lights, cars, bikes, pedestrians) with its
+    own route files; the user adds a platoon of three cars on one of its roads."""
+    cfg = Path(sumo.SUMO_HOME) / "tools" / "game" / "fokr_bs_demo.sumocfg"
+    assert cfg.is_file(), cfg
+    conn = _start("libsumo", ["-c", str(cfg), *COLLISIONS], None)
+    platoon = None
+    try:
+        start_edge = "7.40"
+        best = None
+        for edge in conn.edge.getIDList():  # the longest car route from the start edge
+            if edge.startswith(":"):
+                continue
+            r = conn.simulation.findRoute(start_edge, edge, vType="veh_car")
+            if r.edges and (best is None or r.length > best.length):
+                best = r
+        edges = list(best.edges)
+        conn.route.add("platoon", edges)
+        for k in range(3):
+            conn.vehicle.add(
+                f"platoon.{k}", "platoon", typeID="veh_car", depart="now", departLane="3",
+                departPos=str(50 - 10 * k),
+            )  # fmt: skip
+        conn.simulationStep()
+        form = path_formation_for(
+            conn, Formation("column", 3, spacing_m=10.0), edges, 6.0, lane_index=3,
+            leader_xy=_centre(conn, "platoon.0"),
+        )  # fmt: skip
+        platoon = Platoon(
+            conn, form, prefix="platoon.", comm_range_m=25.0, sensing_range_m=30.0,
+            recorder=Recorder(tmp_path),
+        )  # fmt: skip
+        dt = conn.simulation.getDeltaT()
+        start = np.array(_centre(conn, "platoon.0"))
+        for _ in range(round(60.0 / dt)):  # the user's loop
+            conn.simulationStep()
+            platoon.step()
+        platoon.recorder.close()
+        summary = platoon.summary()
+        moved = float(np.hypot(*(np.array(_centre(conn, "platoon.0")) - start)))
+    finally:
+        _close(conn, platoon) if platoon is not None else conn.close()
+    assert summary["vehicles_lost"] == [] and len(summary["controlled_at_end"]) == 3
+    assert summary["obstacles_seen"].get("vehicle", 0) >= 5  # the demo's own traffic
+    assert summary["sumo_collision_count"] == 0, summary["sumo_collisions"]
+    aa, ao = min_gaps(tmp_path)
+    assert aa > 0 and ao > 0
+    assert moved > 100.0  # it drove along the road, through its junctions
+    assert summary["final_max_position_error_m"] < 0.5
+
+
+def test_sumo_binary_is_found():
+    assert os.access(sumo_binary(), os.X_OK)
