@@ -74,6 +74,13 @@ def test_street_platoon_passes_parked_cars_and_pedestrians(step, seed, tmp_path)
     assert summary["final_max_position_error_m"] <= 0.5
     end = traj[traj.time_s == traj.time_s.max()]
     parked = obs[obs.source == "parked"]
+    # the parked cars as the bridge gathered them: where SUMO parks them (front bumpers at the
+    # ends of their 10 m roadside lots, x = 70, 90, 120, 160, 180; centre line 2.6 m right of
+    # lane W2C_1, test_sumo_nets.py), 5 m x 1.8 m, along the lane
+    last = parked.groupby("obstacle_id").last()
+    assert np.allclose(np.sort(last.x_m), [67.5, 87.5, 117.5, 157.5, 177.5], atol=1e-6)
+    assert np.allclose(last.y_m, -7.4, atol=1e-6) and np.allclose(last.heading_rad, 0, atol=1e-9)
+    assert np.allclose(last.length_m, 5.0) and np.allclose(last.width_m, 1.8)
     assert end.x_m.min() > parked.x_m.max() + 10  # every car is past every parked car
     crossing = obs[(obs.source == "pedestrian") & obs.obstacle_id.str.startswith("cross_")]
     assert end.x_m.min() > crossing.x_m.max() + 5  # ... and past both zebras
