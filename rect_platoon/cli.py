@@ -1,7 +1,9 @@
-"""Command line: ``rect-platoon run SCENARIO [--out DIR] [--seed N] [--duration S] [--step S]``.
+"""Command line: ``rect-platoon run | plot | animate | report | compare``.
 
-The CLI only parses arguments and calls the library. Bad input is one line on stderr and
-exit code 2; an interrupted run keeps what it recorded and exits with 130.
+``run SCENARIO [--out DIR] [--seed N] [--duration S] [--step S] [--no-plots]`` runs a scenario;
+the others read run folders (or trajectories CSVs). The CLI only parses arguments and calls
+the library. Bad input is one line on stderr and exit code 2; an interrupted run keeps what it
+recorded and exits with 130.
 """
 
 from __future__ import annotations
@@ -23,12 +25,91 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=None, help="seed of the random initial headings")
     r.add_argument("--duration", type=float, default=None, help="simulated time, s")
     r.add_argument("--step", type=float, default=None, help="outer step length, s")
-    r.add_argument("--quiet", action="store_true", help="no progress line")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--no-plots", action="store_true", help="do not write the figures")
+
+    pl = sub.add_parser("plot", help="write a run's figures (PNG)")
+    pl.add_argument("run_dir", help="run folder (or its trajectories.csv)")
+    pl.add_argument("--out", default=None, help="output folder (default: the run folder)")
+
+    an = sub.add_parser("animate", help="write a run's animation (GIF; MP4 where ffmpeg is)")
+    an.add_argument("run_dir", help="run folder (or its trajectories.csv)")
+    an.add_argument("--out", default=None, help="GIF file (default RUN_DIR/animation.gif)")
+    an.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
+    an.add_argument("--speed", type=float, default=1.0, help="simulated s per s (default 1)")
+    an.add_argument("--max-frames", type=int, default=300, help="at most this many frames")
+    an.add_argument(
+        "--follow",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="the view travels with the agents (default: when the formation travels)",
+    )
+    an.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    rp = sub.add_parser("report", help="write a run's report (one self-contained HTML page)")
+    rp.add_argument("run_dir", help="run folder (or its trajectories.csv)")
+    rp.add_argument("--out", default=None, help="HTML file (default RUN_DIR/report.html)")
+
+    cp = sub.add_parser("compare", help="several runs side by side: metrics and curves")
+    cp.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run folders (two or more)")
+    cp.add_argument("--out", default="compare", help="output folder (default ./compare)")
     return p
+
+
+def _fail(message: str) -> int:
+    print(f"rect-platoon: {message}", file=sys.stderr)
+    return 2
+
+
+def _analyse(args) -> int:
+    """plot / animate / report / compare: read run folders, write figures and pages."""
+    from .analysis.runs import RunFolderError, load_run
+
+    try:
+        if args.command == "compare":
+            if len(args.run_dirs) < 2:
+                return _fail("compare: expected two or more run folders")
+            from .analysis.compare import write_compare
+
+            table, paths = write_compare([load_run(d) for d in args.run_dirs], args.out)
+            print(table.to_string())
+        elif args.command == "plot":
+            from .analysis.plots import write_figures
+
+            paths = write_figures(load_run(args.run_dir), args.out)
+        elif args.command == "animate":
+            for name, value in (("--fps", args.fps), ("--speed", args.speed)):
+                if not value > 0:
+                    return _fail(f"{name}: expected a positive number, got {value}")
+            if args.max_frames < 1:
+                return _fail(f"--max-frames: expected a positive integer, got {args.max_frames}")
+            from .analysis.animate import animate
+
+            paths = animate(
+                load_run(args.run_dir),
+                args.out,
+                fps=args.fps,
+                speed=args.speed,
+                max_frames=args.max_frames,
+                follow=args.follow,
+                quiet=args.quiet,
+            )
+        else:
+            from .analysis.report import write_report
+
+            paths = [write_report(load_run(args.run_dir), args.out)]
+    except RunFolderError as e:
+        return _fail(str(e))
+    except OSError as e:
+        return _fail(f"{e.filename or args.out}: cannot write: {e.strerror}")
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
 
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    if args.command != "run":
+        return _analyse(args)
     try:
         scenario = load(args.scenario)
         for name, value in (("--duration", args.duration), ("--step", args.step)):
@@ -66,6 +147,14 @@ def main(argv=None) -> int:
         )
     )
     print(f"wrote {out}/trajectories.csv, obstacles.csv, summary.json")
+    if not args.no_plots:
+        from .analysis.plots import write_figures
+
+        try:
+            paths = write_figures(result)
+        except OSError as e:
+            return _fail(f"{out}: cannot write the figures: {e.strerror}")
+        print(f"wrote {out}/" + ", ".join(p.name for p in paths))
     return 0
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,6 +11,7 @@ import numpy as np
 
 from .core.controller import FormationController
 from .metrics import FormationClock, formation_errors, min_gaps
+from .progress import Progress
 from .recording import Recorder
 from .scenario import Scenario
 
@@ -22,28 +22,6 @@ class RunResult:
 
     out_dir: Path
     summary: dict
-
-
-class _Progress:
-    """A one-line progress report on stderr, only when stderr is a terminal."""
-
-    def __init__(self, total_s: float, quiet: bool):
-        self.total = total_s
-        self.on = not quiet and sys.stderr.isatty()
-        self.last = -1
-
-    def show(self, t: float) -> None:
-        if not self.on:
-            return
-        pct = int(100 * t / self.total) if self.total else 100
-        if pct != self.last:
-            self.last = pct
-            sys.stderr.write(f"\r  t = {t:7.2f} s / {self.total:.2f} s  [{pct:3d} %]")
-            sys.stderr.flush()
-
-    def done(self) -> None:
-        if self.on:
-            sys.stderr.write("\n")
 
 
 def run(scenario: Scenario, out_dir, quiet: bool = True) -> RunResult:
@@ -60,7 +38,7 @@ def run(scenario: Scenario, out_dir, quiet: bool = True) -> RunResult:
     q = scenario.initial.copy()
     steps = math.ceil(scenario.duration_s / scenario.step_s - 1e-9)
     wall0 = time.perf_counter()
-    progress = _Progress(scenario.duration_s, quiet)
+    progress = Progress(scenario.duration_s, quiet, label=f"run {scenario.name}")
     min_agent, min_obstacle = np.inf, np.inf
     substeps = 0
     interrupted = False

@@ -1,0 +1,188 @@
+"""What the figures show, computed from a :class:`~rect_platoon.analysis.runs.Run`'s arrays.
+
+The distances are the core's own [14] (:func:`rect_platoon.core.geometry.rect_rect_distance`,
+exact and signed), so the analysis measures what the controller was held to.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.geometry import rect_rect_distance
+from ..core.potentials import wrap_angle
+from ..metrics import FORMATION_HEADING_TOL_RAD, FORMATION_POSITION_TOL_M
+from .runs import MODES, Run
+
+# pairs x times evaluated at once: bounds the memory of the vectorised distance
+_CHUNK_PAIR_TIMES = 200_000
+
+
+def pair_incidence(n: int):
+    """The pairs i < j of n agents and their (P, n) incidence matrix (1 at i and at j)."""
+    i, j = np.triu_indices(n, k=1)
+    m = np.zeros((i.size, n))
+    m[np.arange(i.size), i] = 1.0
+    m[np.arange(i.size), j] = 1.0
+    return i, j, m
+
+
+def pair_distances(run: Run, time_index=slice(None)):
+    """Signed d_ij [14] of every pair i < j at the given times: (i, j, d) with d (T', P).
+
+    NaN where either agent is absent.
+    """
+    i, j = np.triu_indices(run.n_agents, k=1)
+    q, L, W = run.q[time_index], run.length_m[time_index], run.width_m[time_index]
+    d = rect_rect_distance(
+        q[:, i, 0], q[:, i, 1], q[:, i, 2], L[:, i], W[:, i],
+        q[:, j, 0], q[:, j, 1], q[:, j, 2], L[:, j], W[:, j],
+    ).dist  # fmt: skip
+    d = np.where(run.present[time_index][:, i] & run.present[time_index][:, j], d, np.nan)
+    return i, j, d
+
+
+def distance_representative(run: Run) -> np.ndarray:
+    """d*_i = (prod_{j != i} d_ij)^(1/(N-1)) [73] at every recorded time: (T, N).
+
+    The product runs over every other agent present at that time (all N - 1 of them in a
+    kinematic run), computed as the exponential of the mean log distance. **Choice:** where
+    some d_ij <= 0 (touching or overlapping; the paper's product has no real root of a
+    negative factor) d*_i is 0. NaN where the agent is absent or alone.
+    """
+    T, n = run.q.shape[:2]
+    _, _, incidence = pair_incidence(n)
+    log_sum = np.zeros((T, n))
+    count = np.zeros((T, n))
+    contact = np.zeros((T, n))
+    step = max(1, _CHUNK_PAIR_TIMES // max(1, incidence.shape[0]))
+    for start in range(0, T, step):
+        sl = slice(start, min(T, start + step))
+        _, _, d = pair_distances(run, sl)
+        known = np.isfinite(d)
+        apart = known & (d > 0)
+        log_sum[sl] = np.where(apart, np.log(np.where(apart, d, 1.0)), 0.0) @ incidence
+        count[sl] = known @ incidence
+        contact[sl] = (known & ~apart) @ incidence
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.exp(log_sum / count)
+    out[contact > 0] = 0.0
+    out[(count == 0) | ~run.present] = np.nan
+    return out
+
+
+def tracking_errors(run: Run, against: str = "reference") -> np.ndarray:
+    """(T, N, 3): x_i - x_*, y_i - y_*, wrap(phi_i - phi_*) in m, m, rad.
+
+    ``against="reference"`` is q_id, the reference tracked then (the paper's Fig. 4c-e; an
+    escape point while escaping); ``"formation"`` is q_if.
+    """
+    if against not in ("reference", "formation"):
+        raise ValueError(f"against: expected 'reference' or 'formation', got {against!r}")
+    target = run.q_ref if against == "reference" else run.q_form
+    e = run.q - target
+    e[..., 2] = wrap_angle(e[..., 2])
+    return e
+
+
+def formation_error_norms(run: Run) -> tuple[np.ndarray, np.ndarray]:
+    """The worst agent's |p_i - p_if| (m) and |wrap(phi_i - phi_if)| (rad) at each time: (T,)."""
+    e = tracking_errors(run, "formation")
+    pos = np.hypot(e[..., 0], e[..., 1])
+    return _nanmax(pos), _nanmax(np.abs(e[..., 2]))
+
+
+def min_gaps_over_time(run: Run) -> tuple[np.ndarray, np.ndarray]:
+    """The least agent-agent and agent-obstacle gap over all agents at each time: (T,), (T,).
+
+    From the runner's own per-agent columns; NaN where there is nothing to be near.
+    """
+    return _nanreduce(run.agent_gap_m, np.min), _nanreduce(run.obstacle_gap_m, np.min)
+
+
+def _nanmax(a: np.ndarray) -> np.ndarray:
+    return _nanreduce(a, np.max)
+
+
+def _nanreduce(a: np.ndarray, reduce) -> np.ndarray:
+    """``reduce`` over agents (axis 1) of the finite values; NaN at times with none."""
+    finite = np.isfinite(a)
+    fill = np.inf if reduce is np.min else -np.inf
+    out = reduce(np.where(finite, a, fill), axis=1)
+    return np.where(finite.any(axis=1), out, np.nan)
+
+
+def mode_segments(run: Run) -> list[list[tuple[float, float, str]]]:
+    """Per agent, the runs of one mode: (start_s, end_s, mode); a run lasts until the next row.
+
+    The last recorded row lasts half a step (or nothing, for a single row), so a mode that
+    shows only at one time is still visible.
+    """
+    t = run.time_s
+    dt = np.diff(t)
+    ends = np.append(t[1:], t[-1] + (dt[-1] / 2 if dt.size else 0.0))
+    out = []
+    for k in range(run.n_agents):
+        segs: list[tuple[float, float, str]] = []
+        for idx in range(t.size):
+            m = run.mode[idx, k]
+            if not m:
+                continue
+            if segs and segs[-1][2] == m and segs[-1][1] == t[idx]:
+                segs[-1] = (segs[-1][0], ends[idx], m)
+            else:
+                segs.append((t[idx], ends[idx], m))
+        out.append(segs)
+    return out
+
+
+def mode_time_s(run: Run) -> dict[str, np.ndarray]:
+    """Time each agent spent in each mode: {mode: (N,) seconds}."""
+    totals = {m: np.zeros(run.n_agents) for m in MODES}
+    for k, segs in enumerate(mode_segments(run)):
+        for start, end, m in segs:
+            totals[m][k] += end - start
+    return totals
+
+
+def formation_time_s(
+    run: Run,
+    position_tol_m: float = FORMATION_POSITION_TOL_M,
+    heading_tol_rad: float = FORMATION_HEADING_TOL_RAD,
+):
+    """From when every present agent stays within the tolerances of q_if to the end (the
+    runner's rule, over the recorded rows); None if never."""
+    e = tracking_errors(run, "formation")
+    ok = (np.hypot(e[..., 0], e[..., 1]) <= position_tol_m) & (np.abs(e[..., 2]) <= heading_tol_rad)
+    ok = np.where(run.present, ok, True).all(axis=1)
+    if not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    return float(run.time_s[bad[-1] + 1] if bad.size else run.time_s[0])
+
+
+def run_metrics(run: Run) -> dict:
+    """What the recorded rows say about the run, whatever summary.json says or lacks."""
+    agent_gap, obstacle_gap = min_gaps_over_time(run)
+    e = tracking_errors(run, "formation")
+    last = run.present[-1]
+    pos = np.hypot(e[-1, last, 0], e[-1, last, 1])
+    modes = mode_time_s(run)
+    d = distance_representative(run)
+
+    def least(v):
+        return float(np.nanmin(v)) if np.any(np.isfinite(v)) else None
+
+    return {
+        "recorded_times": int(run.time_s.size),
+        "start_time_s": float(run.time_s[0]),
+        "end_time_s": float(run.time_s[-1]),
+        "n_agents": run.n_agents,
+        "formation_time_s": formation_time_s(run),
+        "min_agent_gap_m": least(agent_gap),
+        "min_obstacle_gap_m": least(obstacle_gap),
+        "final_max_position_error_m": float(pos.max()) if pos.size else None,
+        "final_max_heading_error_rad": float(np.abs(e[-1, last, 2]).max()) if pos.size else None,
+        "least_distance_representative_m": least(d),
+        "escaping_agent_s": float(modes["escaping"].sum()),
+        "yielding_agent_s": float(modes["yielding"].sum()),
+    }

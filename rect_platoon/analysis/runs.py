@@ -1,0 +1,336 @@
+"""A recorded run, read back from its folder (or a trajectories CSV) and checked.
+
+The schema is :mod:`rect_platoon.recording`'s; any backend that writes it (the kinematic
+runner, the SUMO bridge, the plug-in) and any old run folder load the same way. Everything
+wrong with the input is a :class:`RunFolderError` whose message is ``<path>: <what is wrong>``,
+so the command line can print it as one line.
+
+The arrays of a :class:`Run` are indexed ``[time, agent]``: shape (T, N) or (T, N, 3) for a
+pose ``x_m, y_m, heading_rad`` (centre, radians counter-clockwise from +x). An agent absent at
+a time (a SUMO vehicle that has not entered yet) has NaN there and mode ``""``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..recording import OBSTACLE_COLUMNS, TRAJECTORY_COLUMNS
+
+MODES = ("tracking", "escaping", "yielding")
+_TEXT_COLUMNS = {"agent_id", "mode", "obstacle_id", "kind", "source"}
+# columns that may be empty in a row: the gaps when there is nothing to be near
+_OPTIONAL_VALUES = {"min_agent_gap_m", "min_obstacle_gap_m"}
+_OBSTACLE_KIND_VALUES = {
+    "rect": ("x_m", "y_m", "heading_rad", "length_m", "width_m"),
+    "circle": ("x_m", "y_m", "radius_m"),
+}
+
+
+class RunFolderError(ValueError):
+    """Input that is not a usable run; the message is ``<path>: <what is wrong>``."""
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    """One run's records as arrays, with the frames they came from.
+
+    Attributes
+    ----------
+    path : the run folder (for a bare CSV, the folder it is in)
+    name : the scenario's name (summary.json), else the folder's name
+    time_s : (T,) recorded times, increasing
+    agent_ids : the N agents, in order of first appearance
+    q, q_ref, q_form : (T, N, 3) pose, q_id (the reference tracked then) and q_if
+    length_m, width_m : (T, N) the rectangles' sizes
+    mode : (T, N) str, tracking / escaping / yielding ("" where absent)
+    agent_gap_m, obstacle_gap_m : (T, N) each agent's least gap then (NaN where none)
+    trajectories, obstacles : the checked CSV frames
+    summary : summary.json ({} when there is none)
+    """
+
+    path: Path
+    name: str
+    time_s: np.ndarray
+    agent_ids: tuple[str, ...]
+    q: np.ndarray
+    q_ref: np.ndarray
+    q_form: np.ndarray
+    length_m: np.ndarray
+    width_m: np.ndarray
+    mode: np.ndarray
+    agent_gap_m: np.ndarray
+    obstacle_gap_m: np.ndarray
+    trajectories: pd.DataFrame = field(repr=False)
+    obstacles: pd.DataFrame = field(repr=False)
+    summary: dict = field(repr=False)
+
+    @property
+    def n_agents(self) -> int:
+        return len(self.agent_ids)
+
+    @property
+    def present(self) -> np.ndarray:
+        """(T, N) bool: the agent has a row at that time."""
+        return np.isfinite(self.q[:, :, 0])
+
+    @property
+    def backend(self) -> str:
+        return str(self.summary.get("backend", "unknown"))
+
+    def to_frame(self) -> pd.DataFrame:
+        """trajectories.csv as a DataFrame (a copy; the schema's columns and order)."""
+        return self.trajectories.copy()
+
+    def obstacles_at(self, t_s: float) -> pd.DataFrame:
+        """The obstacle rows recorded at the recorded time nearest ``t_s``."""
+        if self.obstacles.empty:
+            return self.obstacles
+        times = self.obstacles["time_s"].to_numpy()
+        nearest = times[np.argmin(np.abs(times - t_s))]
+        return self.obstacles[times == nearest]
+
+    def index_at(self, t_s: float) -> int:
+        """Index of the recorded time nearest ``t_s``."""
+        return int(np.argmin(np.abs(self.time_s - t_s)))
+
+    @property
+    def scenario_file(self) -> Path | None:
+        """The scenario file the run was made from, if it can still be found."""
+        name = self.summary.get("scenario_file")
+        return _find(name, [Path.cwd(), self.path, *self.path.parents[:3]]) if name else None
+
+    @property
+    def net_file(self) -> Path | None:
+        """The SUMO network of a SUMO run (summary ``net_file``), if it can be found.
+
+        An absolute path is used as it is; a relative one is looked up beside the scenario
+        file first (the convention of SUMO scenario files), then the run folder, then the
+        working folder.
+        """
+        name = self.summary.get("net_file")
+        if not name:
+            return None
+        bases = [self.path, Path.cwd()]
+        scen = self.scenario_file
+        if scen is not None:
+            bases.insert(0, scen.parent)
+        return _find(name, bases)
+
+
+def _find(name: str, bases) -> Path | None:
+    p = Path(name).expanduser()
+    if p.is_absolute():
+        return p if p.exists() else None
+    for base in bases:
+        if (base / p).exists():
+            return (base / p).resolve()
+    return None
+
+
+def load_run(source) -> Run:
+    """A :class:`Run` from a run folder, a trajectories CSV, a run result or a Run.
+
+    ``source`` may be a path (str or Path) to a run folder or to a trajectories CSV, any
+    object with an ``out_dir`` attribute (the kinematic runner's ``RunResult``), a
+    :class:`Run` (returned as it is), or a DataFrame in the trajectories schema.
+    """
+    if isinstance(source, Run):
+        return source
+    if isinstance(source, pd.DataFrame):
+        return from_frames(source)
+    if hasattr(source, "out_dir"):
+        source = source.out_dir
+    path = Path(source)
+    if path.is_dir():
+        folder, traj = path, path / "trajectories.csv"
+        if not traj.exists():
+            raise RunFolderError(f"{path}: not a run folder (no trajectories.csv)")
+    elif path.is_file():
+        folder, traj = path.parent, path
+    else:
+        raise RunFolderError(f"{path}: no such run folder or CSV file")
+    # the sibling files belong to the run only when the CSV has its schema name
+    own = traj.name == "trajectories.csv"
+    summary = _read_summary(folder / "summary.json") if own else {}
+    ob_path = folder / "obstacles.csv"
+    obstacles = None
+    if own and ob_path.exists():
+        obstacles = _read_csv(ob_path, OBSTACLE_COLUMNS, allow_empty=True)
+    return from_frames(_read_csv(traj, TRAJECTORY_COLUMNS), obstacles, summary, folder, traj)
+
+
+def _read_summary(path: Path) -> dict:
+    if not path.exists():
+        return {}
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError) as e:
+        raise RunFolderError(f"{path}: cannot read: {e}") from None
+    except json.JSONDecodeError as e:
+        raise RunFolderError(f"{path}: not valid JSON: {e}") from None
+    if not isinstance(data, dict):
+        raise RunFolderError(f"{path}: expected a JSON object, got {type(data).__name__}")
+    return data
+
+
+def _read_csv(path: Path, columns, allow_empty: bool = False) -> pd.DataFrame:
+    try:
+        df = pd.read_csv(path, dtype=str, keep_default_na=False)
+    except pd.errors.EmptyDataError:
+        raise RunFolderError(f"{path}: empty file (no header line)") from None
+    except (pd.errors.ParserError, UnicodeDecodeError) as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise RunFolderError(f"{path}: not a readable CSV: {first}") from None
+    except OSError as e:
+        raise RunFolderError(f"{path}: cannot read: {e.strerror}") from None
+    return _check_columns(df, columns, path, allow_empty)
+
+
+def _typed(df: pd.DataFrame, columns, where, allow_empty: bool = False) -> pd.DataFrame:
+    """``df`` itself when it already has the schema's columns and types, else a checked copy."""
+    numeric = [c for c in columns if c not in _TEXT_COLUMNS]
+    if list(df.columns) == list(columns) and all(df[c].dtype.kind == "f" for c in numeric):
+        if df.empty and not allow_empty:
+            raise RunFolderError(f"{where}: no rows (an empty run)")
+        return df
+    return _check_columns(df.astype(str), columns, where, allow_empty)
+
+
+def _check_columns(df: pd.DataFrame, columns, where, allow_empty: bool = False) -> pd.DataFrame:
+    """Exactly the schema's columns, numbers where numbers belong; a typed copy."""
+    missing = [c for c in columns if c not in df.columns]
+    unknown = [c for c in df.columns if c not in columns]
+    problems = []
+    if missing:
+        problems.append("missing column" + "s" * (len(missing) > 1) + " " + ", ".join(missing))
+    if unknown:
+        problems.append(
+            "unknown column" + "s" * (len(unknown) > 1) + " " + ", ".join(map(str, unknown))
+        )
+    if problems:
+        raise RunFolderError(f"{where}: {'; '.join(problems)} (schema: rect_platoon.recording)")
+    if df.empty and not allow_empty:
+        raise RunFolderError(f"{where}: no rows (an empty run)")
+    out = pd.DataFrame(index=df.index)
+    for c in columns:
+        raw = df[c]
+        if c in _TEXT_COLUMNS:
+            out[c] = raw.astype(str).str.strip()
+            continue
+        text = raw.astype(str).str.strip()
+        # "nan" is how a DataFrame's missing value reads once turned into text
+        text = text.where(~text.isin(["nan", "NaN"]), "")
+        values = pd.to_numeric(text.where(text != ""), errors="coerce")
+        bad = values.isna() & (text != "")
+        if bad.any():
+            k = int(np.flatnonzero(bad.to_numpy())[0])
+            raise RunFolderError(
+                f"{where}: column {c}: not a number on line {k + 2}: {text.iloc[k]!r}"
+            )
+        out[c] = values.astype(float)
+    return out.reset_index(drop=True)
+
+
+def _check_trajectory_values(tr: pd.DataFrame, where) -> None:
+    required = [c for c in TRAJECTORY_COLUMNS if c not in _OPTIONAL_VALUES]
+    for c in required:
+        empty = tr[c].isna() if tr[c].dtype.kind == "f" else tr[c] == ""
+        if empty.any():
+            k = int(np.flatnonzero(empty.to_numpy())[0])
+            raise RunFolderError(f"{where}: column {c}: empty on line {k + 2}")
+    bad_mode = ~tr["mode"].isin(MODES)
+    if bad_mode.any():
+        k = int(np.flatnonzero(bad_mode.to_numpy())[0])
+        raise RunFolderError(
+            f"{where}: column mode: unknown value {tr['mode'].iloc[k]!r} on line {k + 2} "
+            f"(expected {', '.join(MODES)})"
+        )
+    dup = tr.duplicated(["time_s", "agent_id"])
+    if dup.any():
+        k = int(np.flatnonzero(dup.to_numpy())[0])
+        raise RunFolderError(
+            f"{where}: agent {tr['agent_id'].iloc[k]} appears twice at time_s "
+            f"{tr['time_s'].iloc[k]} (line {k + 2})"
+        )
+
+
+def _check_obstacle_values(ob: pd.DataFrame, where) -> None:
+    for kind, need in _OBSTACLE_KIND_VALUES.items():
+        rows = ob["kind"] == kind
+        for c in ("time_s", *need):
+            empty = rows & ob[c].isna()
+            if empty.any():
+                k = int(np.flatnonzero(empty.to_numpy())[0])
+                raise RunFolderError(f"{where}: column {c}: empty for a {kind} on line {k + 2}")
+    bad = ~ob["kind"].isin(list(_OBSTACLE_KIND_VALUES))
+    if bad.any():
+        k = int(np.flatnonzero(bad.to_numpy())[0])
+        raise RunFolderError(
+            f"{where}: column kind: unknown value {ob['kind'].iloc[k]!r} on line {k + 2} "
+            "(expected rect or circle)"
+        )
+
+
+def from_frames(
+    trajectories: pd.DataFrame,
+    obstacles: pd.DataFrame | None = None,
+    summary: dict | None = None,
+    path=None,
+    where=None,
+) -> Run:
+    """A :class:`Run` from frames in the schema (checked the same way as files)."""
+    path = Path(path) if path is not None else Path.cwd()
+    where = where if where is not None else "trajectories"
+    trajectories = _typed(trajectories, TRAJECTORY_COLUMNS, where)
+    _check_trajectory_values(trajectories, where)
+    if obstacles is None:
+        obstacles = pd.DataFrame(
+            {c: pd.Series(dtype=object if c in _TEXT_COLUMNS else float) for c in OBSTACLE_COLUMNS}
+        )
+    else:
+        obstacles = _typed(obstacles, OBSTACLE_COLUMNS, path / "obstacles.csv", allow_empty=True)
+        _check_obstacle_values(obstacles, path / "obstacles.csv")
+    tr = trajectories.sort_values("time_s", kind="stable").reset_index(drop=True)
+    t_index, times = pd.factorize(tr["time_s"], sort=True)
+    a_index, agents = pd.factorize(tr["agent_id"], sort=False)
+    shape = (len(times), len(agents))
+
+    def grid(*cols):
+        out = np.full(shape + (len(cols),), np.nan)
+        out[t_index, a_index] = tr[list(cols)].to_numpy(dtype=float)
+        return out if len(cols) > 1 else out[..., 0]
+
+    mode = np.full(shape, "", dtype=object)
+    mode[t_index, a_index] = tr["mode"].to_numpy()
+    summary = dict(summary or {})
+    return Run(
+        path=path,
+        name=str(summary.get("scenario") or path.name or "run"),
+        time_s=np.asarray(times, dtype=float),
+        agent_ids=tuple(str(a) for a in agents),
+        q=grid("x_m", "y_m", "heading_rad"),
+        q_ref=grid("ref_x_m", "ref_y_m", "ref_heading_rad"),
+        q_form=grid("form_x_m", "form_y_m", "form_heading_rad"),
+        length_m=grid("length_m"),
+        width_m=grid("width_m"),
+        mode=mode,
+        agent_gap_m=grid("min_agent_gap_m"),
+        obstacle_gap_m=grid("min_obstacle_gap_m"),
+        trajectories=trajectories,
+        obstacles=obstacles,
+        summary=summary,
+    )
+
+
+def display_path(path: Path) -> str:
+    """A path as short as it reads well: relative to the working folder when inside it."""
+    try:
+        return os.path.relpath(path)
+    except ValueError:
+        return str(path)

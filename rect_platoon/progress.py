@@ -1,0 +1,44 @@
+"""A one-line progress bar on stderr for long jobs (a run, an animation).
+
+It draws only when the stream is a terminal and ``quiet`` is off, so logs, pipes and CI get
+nothing; redrawing happens at most once per percent.
+"""
+
+from __future__ import annotations
+
+import sys
+
+BAR_WIDTH = 30
+
+
+class Progress:
+    """``show(done)`` redraws ``label [#####.....]  45 %  done / total unit``; ``done()`` ends."""
+
+    def __init__(
+        self, total: float, quiet: bool = False, label: str = "", unit: str = "s", stream=None
+    ):
+        self.total = float(total)
+        self.label = label
+        self.unit = unit
+        self.stream = sys.stderr if stream is None else stream
+        self.on = not quiet and self.stream.isatty()
+        self.last = -1
+
+    def show(self, value: float) -> None:
+        if not self.on:
+            return
+        frac = min(max(value / self.total, 0.0), 1.0) if self.total > 0 else 1.0
+        pct = int(100 * frac)
+        if pct == self.last:
+            return
+        self.last = pct
+        filled = int(BAR_WIDTH * frac)
+        bar = "#" * filled + "." * (BAR_WIDTH - filled)
+        head = f"{self.label} " if self.label else ""
+        self.stream.write(f"\r{head}[{bar}] {pct:3d} %  {value:.2f} / {self.total:.2f} {self.unit}")
+        self.stream.flush()
+
+    def done(self) -> None:
+        if self.on and self.last >= 0:
+            self.stream.write("\n")
+            self.stream.flush()
