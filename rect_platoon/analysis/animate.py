@@ -1,5 +1,7 @@
 """An animation of a run: the rectangles to scale, their q_if, trails, obstacles, network.
 
+An agent that is escaping or yielding is outlined in its mode's colour (as in modes.png).
+
 GIF through Pillow always; MP4 as well where matplotlib finds ffmpeg. matplotlib is imported
 inside the functions.
 """
@@ -13,7 +15,15 @@ import numpy as np
 
 from ..core.geometry import vertices
 from ..progress import Progress
-from .plots import _extent, _moving, agent_colours, draw_obstacles, new_figure
+from .plots import (
+    MODE_COLOURS,
+    _draw_network,
+    _extent,
+    _moving,
+    agent_colours,
+    draw_obstacles,
+    new_figure,
+)
 from .runs import load_run
 
 TRAIL_S = 6.0
@@ -90,11 +100,8 @@ def animate(
     ax.set_ylim(y0, y1)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    net = run.net_file
-    if net is not None:
-        from .network import draw_network
-
-        draw_network(ax, net)
+    if run.net_file is not None:
+        _draw_network(ax, run.net_file)
     moving_obstacles = _obstacles_move(run)
     if not moving_obstacles:
         draw_obstacles(ax, run.obstacles_at(run.time_s[0]))
@@ -127,6 +134,10 @@ def animate(
             if here[a]:
                 agents[a].set_xy(corners[a])
                 forms[a].set_xy(ref[a])
+                # an avoiding agent's outline takes its mode's colour
+                mode = run.mode[k, a]
+                agents[a].set_edgecolor("black" if mode == "tracking" else MODE_COLOURS[mode])
+                agents[a].set_linewidth(0.5 if mode == "tracking" else 1.8)
             xy = run.q[max(0, k - trail_steps) : k + 1, a, :2]
             trails[a].set_data(xy[:, 0], xy[:, 1])
         for artist in dynamic:
@@ -146,6 +157,10 @@ def animate(
         paths.append(out.with_suffix(".mp4"))
         writer_list.append(FFMpegWriter(fps=play_fps))
     progress = Progress(len(frames), quiet, label=f"animate {run.name}", unit="frames")
+    # lay the figure out once: a constrained layout on every frame would draw it twice
+    draw(int(frames[0]))
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
     with ExitStack() as stack:
         for w, p in zip(writer_list, paths):
             stack.enter_context(w.saving(fig, str(p), dpi))

@@ -12,6 +12,7 @@ Conventions: positions are rectangle centres in m, headings radians counter-cloc
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -189,6 +190,22 @@ def _extent(run: Run, ks) -> tuple[float, float, float, float]:
     return lo[0] - margin, hi[0] + margin, lo[1] - margin, hi[1] + margin
 
 
+def _draw_network(ax, net_file) -> bool:
+    """Draw a SUMO network underneath; False (and a warning) when sumolib is missing."""
+    try:
+        from .network import draw_network
+
+        draw_network(ax, net_file)
+    except ImportError:
+        warnings.warn(
+            "sumolib is not installed (pip install 'rect_platoon[sumo]'): "
+            f"the network {net_file} is not drawn",
+            stacklevel=3,
+        )
+        return False
+    return True
+
+
 def _draw_scene(ax, run, ks, colours, network, spread=True):
     """Network, obstacles, trails, q_if, escape points and agents at the time indices ks.
 
@@ -196,10 +213,8 @@ def _draw_scene(ax, run, ks, colours, network, spread=True):
     label and its q_if; otherwise they overlap, and only the last one's q_if is drawn.
     """
     net = run.net_file if network else None
-    if net is not None:
-        from .network import draw_network
-
-        draw_network(ax, net)
+    if net is not None and not _draw_network(ax, net):
+        net = None
     x0, x1, y0, y1 = _extent(run, ks)
     # moving obstacles: each snapshot's; static ones once
     seen = set()

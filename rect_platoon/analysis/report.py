@@ -65,7 +65,8 @@ def _table(rows, header=None) -> str:
     for row in rows:
         cells = []
         for k, v in enumerate(row):
-            cls = ' class="num"' if k > 0 and isinstance(v, (int, float)) else ""
+            number = isinstance(v, (int, float)) and not isinstance(v, bool)
+            cls = ' class="num"' if k > 0 and number else ""
             cells.append(f"<td{cls}>{html.escape(_fmt(v))}</td>")
         out.append("<tr>" + "".join(cells) + "</tr>")
     out.append("</table>")

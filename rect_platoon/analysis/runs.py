@@ -162,7 +162,9 @@ def load_run(source) -> Run:
     obstacles = None
     if own and ob_path.exists():
         obstacles = _read_csv(ob_path, OBSTACLE_COLUMNS, allow_empty=True)
-    return from_frames(_read_csv(traj, TRAJECTORY_COLUMNS), obstacles, summary, folder, traj)
+    trajectories = _read_csv(traj, TRAJECTORY_COLUMNS)
+    # absolute, so that the scenario and network files are looked up from where the run is
+    return from_frames(trajectories, obstacles, summary, folder.resolve(), traj, ob_path)
 
 
 def _read_summary(path: Path) -> dict:
@@ -283,10 +285,15 @@ def from_frames(
     summary: dict | None = None,
     path=None,
     where=None,
+    obstacles_where=None,
 ) -> Run:
-    """A :class:`Run` from frames in the schema (checked the same way as files)."""
+    """A :class:`Run` from frames in the schema (checked the same way as files).
+
+    ``where`` and ``obstacles_where`` name the frames in error messages.
+    """
     path = Path(path) if path is not None else Path.cwd()
     where = where if where is not None else "trajectories"
+    obstacles_where = obstacles_where if obstacles_where is not None else "obstacles"
     trajectories = _typed(trajectories, TRAJECTORY_COLUMNS, where)
     _check_trajectory_values(trajectories, where)
     if obstacles is None:
@@ -294,8 +301,8 @@ def from_frames(
             {c: pd.Series(dtype=object if c in _TEXT_COLUMNS else float) for c in OBSTACLE_COLUMNS}
         )
     else:
-        obstacles = _typed(obstacles, OBSTACLE_COLUMNS, path / "obstacles.csv", allow_empty=True)
-        _check_obstacle_values(obstacles, path / "obstacles.csv")
+        obstacles = _typed(obstacles, OBSTACLE_COLUMNS, obstacles_where, allow_empty=True)
+        _check_obstacle_values(obstacles, obstacles_where)
     tr = trajectories.sort_values("time_s", kind="stable").reset_index(drop=True)
     t_index, times = pd.factorize(tr["time_s"], sort=True)
     a_index, agents = pd.factorize(tr["agent_id"], sort=False)
