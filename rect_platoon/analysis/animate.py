@@ -118,9 +118,9 @@ def animate(
         trails.append(ax.plot([], [], lw=0.8, color=colours[a], alpha=0.7, zorder=2)[0])
     title = ax.set_title("")
     dynamic = []
-    trail_steps = max(1, int(round(TRAIL_S / max(np.median(np.diff(run.time_s)), 1e-9))))
-    if run.time_s.size < 2:
-        trail_steps = 1
+    trail_steps = 1
+    if run.time_s.size > 1:
+        trail_steps = max(1, int(round(TRAIL_S / max(np.median(np.diff(run.time_s)), 1e-9))))
 
     def draw(k: int) -> None:
         here = run.present[k]
