@@ -12,7 +12,8 @@ import math
 import time
 from pathlib import Path
 
-from .kinematic import RunResult, _Progress
+from .kinematic import RunResult
+from .progress import Progress
 from .recording import Recorder, write_summary
 from .scenario import Scenario
 from .sumo_bridge import (
@@ -124,7 +125,7 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
     platoon = None
     interrupted = False
     wall0 = time.perf_counter()
-    progress = _Progress(scenario.duration_s, quiet)
+    progress = Progress(scenario.duration_s, quiet, label=f"run {scenario.name}")
     try:
         ids = _add_agents(conn, scenario)
         _wait_for_departure(conn, ids)
