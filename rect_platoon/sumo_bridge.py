@@ -806,6 +806,7 @@ class Platoon:
             "steps": self.steps,
             "substeps": self.substeps,
             "end_time_s": self.t,
+            "sumo_start_time_s": self.t0,  # SUMO's clock at t = 0 of the records
             "formation_time_s": self.clock.formed_since,
             "min_agent_gap_m": _finite(self.min_agent_gap_m),
             "min_obstacle_gap_m": _finite(self.min_obstacle_gap_m),

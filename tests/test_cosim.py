@@ -181,3 +181,29 @@ def test_missing_sumo_binary_is_one_line_and_exit_2(tmp_path, capsys, monkeypatc
     assert cli.main(["run", str(path), "--quiet", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "SUMO binary not found" in err
+
+
+def test_fcd_output_shows_the_vehicles_where_the_csv_has_them(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    path = _scenario_with(tmp_path, fcd_output=True)
+    sc = load(path)
+    t0 = run(sc, tmp_path / "out").summary["sumo_start_time_s"]
+    fcd = ET.parse(tmp_path / "out" / "fcd.xml").getroot()
+    traj = pd.read_csv(tmp_path / "out" / "trajectories.csv").set_index(["time_s", "agent_id"])
+    checked = 0
+    for step in fcd.iter("timestep"):
+        for v in step.iter("vehicle"):
+            # the CSV's time counts from when the platoon started; FCD's is SUMO's clock, and
+            # (measured, SUMO 1.28) it labels the state after a simulationStep with the time
+            # that step began at: getTime() - step length
+            t = round(float(step.get("time")) + sc.step_s - t0, 6)
+            if (t, v.get("id")) not in traj.index:
+                continue
+            r = traj.loc[(t, v.get("id"))]
+            front = (r.x_m + r.length_m / 2 * np.cos(r.heading_rad),
+                     r.y_m + r.length_m / 2 * np.sin(r.heading_rad))  # fmt: skip
+            assert float(v.get("x")) == pytest.approx(front[0], abs=0.01)
+            assert float(v.get("y")) == pytest.approx(front[1], abs=0.01)
+            checked += 1
+    assert checked >= 15 * 5

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -216,3 +217,138 @@ def test_plugin_on_a_sumo_example_network_with_its_own_routes(tmp_path):
 
 def test_sumo_binary_is_found():
     assert os.access(sumo_binary(), os.X_OK)
+
+
+@pytest.fixture(scope="module")
+def grid_net(tmp_path_factory):
+    """A 3 x 3 grid of two-lane roads (SUMO's own netgenerate) whose right turns at B1 and B0
+    are two-lane turns (each lane has its own connection), so a formation across both lanes
+    turns in its lanes. (With netgenerate's default, a right turn from lane 0 only, SUMO maps
+    both cars of a line abreast onto the one internal lane and its lane-based junction check
+    counts a collision where shapely measures a 1.3 m gap.)"""
+    d = tmp_path_factory.mktemp("grid")
+    base, out = d / "grid_base.net.xml", d / "grid2.net.xml"
+    tool = lambda name: sumo_binary().replace("sumo", name)  # noqa: E731
+    subprocess.run(
+        [tool("netgenerate"), "--grid", "--grid.number", "3", "--grid.length", "150", "-L",
+         "2", "--default.lanewidth", "3.2", "--no-turnarounds", "-o", str(base)],
+        check=True, capture_output=True,
+    )  # fmt: skip
+    con = d / "turns.con.xml"
+    con.write_text(
+        "<connections>\n"
+        + "".join(
+            f'  <connection from="{a}" to="{b}" fromLane="{k}" toLane="{k}"/>\n'
+            for a, b in (("A1B1", "B1B0"), ("B1B0", "B0A0"))
+            for k in (0, 1)
+        )
+        + "</connections>\n"
+    )
+    subprocess.run(
+        [tool("netconvert"), "-s", str(base), "-x", str(con), "-o", str(out)],
+        check=True,
+        capture_output=True,
+    )
+    return out
+
+
+@pytest.mark.parametrize(
+    "shape",
+    [
+        Formation("line", 2, spacing_m=3.2, first_offset_m=-3.2),  # abreast: lanes 0 and 1
+        Formation("points", 4, points=((0, 0, 0), (0, 3.2, 0), (-10, 0, 0), (-10, 3.2, 0))),
+    ],
+    ids=["line_abreast", "lattice_2x2"],
+)
+def test_formations_across_lanes_follow_the_road_through_turns(shape, grid_net, tmp_path):
+    conn = _start("libsumo", ["-n", str(grid_net), "--step-length", "0.1", *COLLISIONS], None)
+    platoon = None
+    edges = ["A1B1", "B1B0", "B0A0"]  # east, right at B1, right again at B0
+    try:
+        conn.route.add("r", edges)
+        for k, (x, y, _) in enumerate(shape._offsets):
+            conn.vehicle.add(
+                f"p{k}", "r", departLane=str(round(y / 3.2)), departPos=str(40 + x),
+                departSpeed="0",
+            )  # fmt: skip
+        conn.simulationStep()
+        form = path_formation_for(conn, shape, edges, 8.0, 0, leader_xy=_centre(conn, "p0"))
+        platoon = Platoon(
+            conn, form, vehicles=[f"p{k}" for k in range(shape.n)], recorder=Recorder(tmp_path)
+        )
+        for _ in range(600):
+            platoon.step()
+            conn.simulationStep()
+        platoon.step()
+        platoon.recorder.close()
+        summary = platoon.summary()
+    finally:
+        _close(conn, platoon) if platoon is not None else conn.close()
+    assert summary["sumo_collision_count"] == 0 and summary["vehicles_lost"] == []
+    aa, ao = min_gaps(tmp_path)
+    assert aa > 0 and ao > 0
+    traj = pd.read_csv(tmp_path / "trajectories.csv")
+    for node in ((150.0, 150.0), (150.0, 0.0)):  # B1 and B0: every car turns through both
+        near = np.hypot(traj.x_m - node[0], traj.y_m - node[1]) < 10.0
+        assert traj[near].agent_id.nunique() == shape.n
+    err = np.hypot(traj.x_m - traj.form_x_m, traj.y_m - traj.form_y_m)
+    assert err.max() < 1.0  # in formation through both turns, not only at the end
+    end = traj[traj.time_s == traj.time_s.max()]
+    assert (end.x_m < 140).all() and (end.y_m.abs() < 8).all()  # on B0A0, heading west
+
+
+def test_polygons_and_scenario_obstacles(tmp_path):
+    """A filled SUMO polygon (a triangle, from an additional file) is an obstacle; an unfilled
+    one (a line marking) is not; the scenario's own obstacles appear in SUMO as polygons."""
+    import shapely
+
+    from rect_platoon.core.model import Obstacles
+
+    tri = [(-110.0, -292.0), (-90.0, -292.0), (-100.0, -284.0)]
+    add = tmp_path / "walls.add.xml"
+    shape = " ".join(f"{x},{y}" for x, y in tri)
+    add.write_text(
+        "<additional>\n"
+        f'  <poly id="wall" type="building" color="1,0,0" fill="1" shape="{shape}"/>\n'
+        '  <poly id="marking" type="line" color="1,1,1" fill="0" '
+        'shape="-130,-290 -70,-290"/>\n'
+        "</additional>\n"
+    )
+    args = ["-n", str(OPEN), "-a", str(add), "--step-length", "0.1", *COLLISIONS]
+    conn = _start("libsumo", args, None)
+    platoon = None
+    try:
+        conn.route.add("r", ["WE"])
+        for k in range(2):
+            conn.vehicle.add(f"a{k}", "r", departPos=str(200 - 8 * k))
+        conn.simulationStep()
+        # their places lie beyond the triangle: they must go round it
+        form = Formation("points", 2, points=((-102.0, -276.0, 1.57), (-96.0, -276.0, 1.57)))
+        rock = Obstacles(circles=[[-80.0, -280.0, 1.5]], circle_ids=("rock",))
+        platoon = Platoon(
+            conn, form, vehicles=["a0", "a1"], obstacles=rock, recorder=Recorder(tmp_path)
+        )
+        assert "rect_platoon:rock" in conn.polygon.getIDList()  # sumo-gui draws it
+        for _ in range(400):
+            platoon.step()
+            conn.simulationStep()
+        platoon.recorder.close()
+        summary = platoon.summary()
+    finally:
+        _close(conn, platoon) if platoon is not None else conn.close()
+    assert summary["obstacles_seen"].get("polygon") == 1  # the wall; not the marking
+    obs = pd.read_csv(tmp_path / "obstacles.csv")
+    wall = obs[obs.source == "polygon"].iloc[0]
+    assert wall.obstacle_id == "wall"
+    from oracle import corners
+
+    rect = shapely.Polygon(corners(wall.x_m, wall.y_m, wall.heading_rad, wall.length_m,
+                                   wall.width_m))  # fmt: skip
+    assert rect.buffer(1e-6).contains(shapely.Polygon(tri))  # it covers the triangle
+    traj = pd.read_csv(tmp_path / "trajectories.csv")
+    cars = shapely.polygons(corners(traj.x_m, traj.y_m, traj.heading_rad, traj.length_m,
+                                    traj.width_m))  # fmt: skip
+    assert shapely.distance(cars, shapely.Polygon(tri)).min() > 0  # never touched the wall
+    aa, ao = min_gaps(tmp_path)
+    assert aa > 0 and ao > 0
+    assert summary["final_max_position_error_m"] < 0.5  # and got round it
