@@ -97,8 +97,8 @@ def _add_agents(conn, scenario: Scenario) -> list[str]:
     return ids
 
 
-def _wait_for_departure(conn, ids):
-    t_end = conn.simulation.getTime() + DEPART_TIMEOUT_S
+def _wait_for_departure(conn, ids, timeout_s=DEPART_TIMEOUT_S):
+    t_end = conn.simulation.getTime() + timeout_s
     while True:
         conn.simulationStep()
         missing = set(ids) - set(conn.vehicle.getIDList())
@@ -107,8 +107,24 @@ def _wait_for_departure(conn, ids):
         if conn.simulation.getTime() >= t_end:
             raise SumoError(
                 f"sumo.depart_pos_m: agents {sorted(missing)} could not depart in "
-                f"{DEPART_TIMEOUT_S:g} s (lane full, or no room at the departPos)"
+                f"{timeout_s:g} s (lane full, no room at the departPos, or departing later)"
             )
+
+
+def _check_in_route_files(ids, route_files) -> None:
+    """Every listed vehicle must be defined in the route files (a vehicle or a trip)."""
+    import xml.etree.ElementTree as ET
+
+    known = set()
+    for f in route_files:
+        try:
+            root = ET.parse(f).getroot()
+        except ET.ParseError as e:
+            raise SumoError(f"sumo.route_files: {f}: not valid XML: {e}") from None
+        known |= {el.get("id") for el in root.iter() if el.tag in ("vehicle", "trip")}
+    for vid in ids:
+        if vid not in known:
+            raise SumoError(f"sumo.vehicles: unknown vehicle ID {vid!r} (not in the route files)")
 
 
 def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
@@ -127,9 +143,14 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
     wall0 = time.perf_counter()
     progress = Progress(scenario.duration_s, quiet, label=f"run {scenario.name}")
     try:
-        ids = _add_agents(conn, scenario)
-        _wait_for_departure(conn, ids)
-        for vid in ids:
+        if "vehicles" in s:  # the route files' own vehicles
+            ids = list(s["vehicles"])
+            _check_in_route_files(ids, s["route_files"])
+            _wait_for_departure(conn, ids[:1], timeout_s=scenario.duration_s)
+        else:
+            ids = _add_agents(conn, scenario)
+            _wait_for_departure(conn, ids)
+        for vid in ids[:1] if "vehicles" in s else ids:
             conn.vehicle.setSpeedMode(vid, 0)
             conn.vehicle.setLaneChangeMode(vid, 0)
         if scenario.initial is not None:
@@ -137,9 +158,12 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
             conn.simulationStep()
         formation = scenario.formation
         if s["follow_route"]:
-            edges = (
-                list(conn.route.getEdges(s["route"])) if "route" in s else list(s["route_edges"])
-            )
+            if "route" in s:
+                edges = list(conn.route.getEdges(s["route"]))
+            elif "route_edges" in s:
+                edges = list(s["route_edges"])
+            else:  # the route of the first listed vehicle
+                edges = list(conn.vehicle.getRoute(ids[0]))
             fx, fy = conn.vehicle.getPosition(ids[0])
             formation = path_formation_for(
                 conn,
@@ -157,6 +181,7 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
             formation,
             scenario.params,
             vehicles=ids,
+            check_known="vehicles" not in s,  # checked against the route files instead
             comm_range_m=ag.comm_range_m,
             sensing_range_m=ag.sensing_range_m,
             max_speed_mps=ag.max_speed_mps if "max_speed_mps" in given else None,

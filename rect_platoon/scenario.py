@@ -56,6 +56,7 @@ SUMO_KEYS = {
     "route": str,  # a route ID in the route files for the agents to depart on ...
     "route_edges": list,  # ... or the edges of that route
     "vehicle_prefix": str,  # agent IDs: prefix + index (default "agent")
+    "vehicles": list,  # instead: control these vehicles of the route files (in slot order)
     "depart_lane": int,  # lane index the agents depart on
     "depart_pos_m": float,  # departPos of agent 0; the others behind it
     "depart_spacing_m": float,  # distance between consecutive agents' departPos
@@ -309,6 +310,17 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
         raise ScenarioError(f"{path}: agents.{e}") from None
 
     sumo = _sumo(path, raw["sumo"]) if "sumo" in raw else None
+    if sumo is not None and "vehicles" in sumo:
+        if len(sumo["vehicles"]) != n:
+            got = len(sumo["vehicles"])
+            raise ScenarioError(
+                f"{path}: sumo.vehicles: expected {n} IDs (agents.count), got {got}"
+            )
+        if ag.get("initial", "paper") != "sumo":
+            raise ScenarioError(
+                f"{path}: agents.initial: vehicles of the route files start where SUMO puts "
+                "them: expected 'sumo'"
+            )
     rng = np.random.default_rng(seed)
     initial_kind = ag.get("initial", "paper")
     if initial_kind == "sumo":
@@ -418,7 +430,12 @@ def _sumo(path, table) -> dict:
         raise ScenarioError(
             f"{path}: sumo.api: expected 'libsumo', 'traci' or 'traci-gui', got {out['api']!r}"
         )
-    if ("route" in out) == ("route_edges" in out):
+    if "vehicles" in out:
+        if not out["vehicles"] or not all(isinstance(v, str) for v in out["vehicles"]):
+            raise ScenarioError(f"{path}: sumo.vehicles: expected a list of vehicle IDs")
+        if "route" in out and "route_edges" in out:
+            raise ScenarioError(f"{path}: sumo.route: expected at most one of route, route_edges")
+    elif ("route" in out) == ("route_edges" in out):
         raise ScenarioError(f"{path}: sumo.route: expected exactly one of route, route_edges")
     if out["depart_spacing_m"] <= 0:
         raise ScenarioError(f"{path}: sumo.depart_spacing_m: expected a positive distance")

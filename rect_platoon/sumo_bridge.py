@@ -311,7 +311,8 @@ class Platoon:
     params : the controller's gains and thresholds.
     vehicles, prefix, vtype : which vehicles to control (exactly one): a list of IDs, an ID
         prefix, or a vType ID. Listed vehicles must be known to SUMO (running or waiting to
-        depart), else :class:`SumoError`; any of them is picked up when it departs.
+        depart), else :class:`SumoError` (``check_known=False`` skips that, for vehicles that
+        SUMO loads later); any of them is picked up when it departs.
     comm_range_m, sensing_range_m : R_i and nu_i (one number or one per slot).
     max_speed_mps : per slot; None takes each vehicle's own vType maxSpeed.
     max_turn_rate_radps : per slot; None is no limit (a SUMO vType has no turn-rate limit).
@@ -356,6 +357,7 @@ class Platoon:
         headway_s: float = 1.0,
         standstill_gap_m: float = 2.0,
         lane_margin_m: float = 0.5,
+        check_known: bool = True,
     ):
         if sum(x is not None for x in (vehicles, prefix, vtype)) != 1:
             raise ValueError("vehicles, prefix, vtype: expected exactly one of them")
@@ -381,7 +383,8 @@ class Platoon:
                 raise ValueError(
                     f"vehicles: {len(self.listed)} listed, the formation has {self.n_slots} slots"
                 )
-            self._check_known(self.listed)
+            if check_known:
+                self._check_known(self.listed)
         self.static = obstacles if obstacles is not None else Obstacles()
         self.polygon_obstacles = polygon_obstacles
         self.polygon_types = None if polygon_types is None else set(polygon_types)

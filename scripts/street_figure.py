@@ -1,6 +1,6 @@
 """docs/street_crossing.png: the SUMO street run (seed 0, 0.1 s) at the first zebra.
 
-    python scripts/street_figure.py [--out docs/street_crossing.png]
+python scripts/street_figure.py [--out docs/street_crossing.png]
 """
 
 from __future__ import annotations

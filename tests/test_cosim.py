@@ -8,6 +8,7 @@ be 0 as well.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -207,3 +208,65 @@ def test_fcd_output_shows_the_vehicles_where_the_csv_has_them(tmp_path):
             assert float(v.get("y")) == pytest.approx(front[1], abs=0.01)
             checked += 1
     assert checked >= 15 * 5
+
+
+def _own_vehicles_scenario(tmp_path, ids):
+    """A street scenario that controls two cars of its own route file (no cars added)."""
+    street = ROOT / "sumo_nets" / "street"
+    rou = tmp_path / "mine.rou.xml"
+    rou.write_text(
+        "<routes>\n"
+        + "".join(
+            f'  <vehicle id="car{k}" type="platoon_car" route="platoon_route" depart="{d}" '
+            f'departLane="1" departPos="{p}"/>\n'
+            for k, (d, p) in enumerate((("1", "40"), ("2", "25")))
+        )
+        + "</routes>\n"
+    )
+    path = tmp_path / "own.toml"
+    path.write_text(
+        f"""[scenario]
+duration_s = 20.0
+step_s = 0.1
+[agents]
+count = 2
+initial = "sumo"
+comm_range_m = 25.0
+sensing_range_m = 30.0
+[formation]
+kind = "column"
+spacing_m = 10.0
+speed_mps = 6.0
+[sumo]
+net_file = "{street / "street.net.xml"}"
+route_files = ["{street / "street.rou.xml"}", "{rou}"]
+additional_files = ["{street / "street.add.xml"}"]
+vehicles = {json.dumps(ids)}
+follow_route = true
+path_lane_index = 1
+"""
+    )
+    return path
+
+
+def test_scenario_controls_vehicles_of_its_own_route_files(tmp_path, capsys):
+    path = _own_vehicles_scenario(tmp_path, ["car0", "car1"])
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--out", str(out), "--quiet", "--no-plots"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["sumo_start_time_s"] >= 1.0  # from when car0 departed
+    assert s["controlled_at_end"] == ["car0", "car1"] and s["sumo_collision_count"] == 0
+    assert s["final_max_position_error_m"] < 0.5  # car1, a second later, has caught up
+    aa, ao = min_gaps(out)
+    assert aa > 0 and ao > 0
+    path = _own_vehicles_scenario(tmp_path, ["car0", "nobody"])
+    assert cli.main(["run", str(path), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown vehicle ID 'nobody'" in err[0]
+
+
+@pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="sumo-gui needs a display")
+def test_gui_through_traci(tmp_path):
+    path = _scenario_with(tmp_path, sumo_args=["--quit-on-end"])
+    assert cli.main(["run", str(path), "--gui", "--out", str(tmp_path / "o"), "--no-plots"]) == 0
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["steps"] == 11

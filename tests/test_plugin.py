@@ -352,3 +352,35 @@ def test_polygons_and_scenario_obstacles(tmp_path):
     aa, ao = min_gaps(tmp_path)
     assert aa > 0 and ao > 0
     assert summary["final_max_position_error_m"] < 0.5  # and got round it
+
+
+def test_sumo_traffic_brakes_for_a_controlled_vehicle(tmp_path):
+    """A controlled car stands in the right lane (moved there by moveToXY every step); an
+    ordinary SUMO car coming up behind it in that lane sees it and stops behind it."""
+    args = ["-n", str(STREET / "street.net.xml"), "-r", str(STREET / "street.rou.xml")]
+    args += ["-a", str(STREET / "street.add.xml"), "--step-length", "0.1", *COLLISIONS]
+    conn = _start("libsumo", args, None)
+    platoon = None
+    try:
+        conn.vehicle.add("mine", "platoon_route", typeID="platoon_car", departLane="1",
+                         departPos="100", departSpeed="0")  # fmt: skip
+        conn.vehicle.add("follower", "platoon_route", typeID="platoon_car", departLane="1",
+                         departPos="5", departSpeed="13")  # fmt: skip
+        conn.simulationStep()
+        conn.vehicle.setLaneChangeMode("follower", 0)  # it may not go round in the other lane
+        x, y = _centre(conn, "mine")
+        platoon = Platoon(conn, Formation("points", 1, points=((x + 5.0, y, 0.0),)),
+                          vehicles=["mine"], sensing_range_m=20.0)  # fmt: skip
+        for _ in range(300):
+            platoon.step()
+            conn.simulationStep()
+        summary = platoon.summary()
+        mine_back = _centre(conn, "mine")[0] - 2.5
+        follower_front = conn.vehicle.getPosition("follower")[0]
+        follower_speed = conn.vehicle.getSpeed("follower")
+        lane = conn.vehicle.getLaneID("mine")
+    finally:
+        _close(conn, platoon) if platoon is not None else conn.close()
+    assert lane == "W2C_1"  # SUMO has it on the lane, where traffic can see it
+    assert summary["sumo_collision_count"] == 0
+    assert follower_speed < 0.1 and 0 < mine_back - follower_front < 5.0  # queued behind it
