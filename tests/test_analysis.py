@@ -404,9 +404,15 @@ def test_snapshots_draw_the_sumo_network_underneath(line_run, tmp_path):
     (ax,) = plot_snapshots(run).axes
     (road,) = gids(ax.collections, "road")
     (poly,) = road.get_paths()
-    # the open area's one lane: 600 m by 100 m, from (0, -100) to (600, 0)
-    assert shapely.Polygon(poly.vertices).area == pytest.approx(600 * 100, rel=1e-6)
-    assert poly.vertices[:, 0].min() == pytest.approx(0) and poly.vertices[:, 1].max() == 0
+    # the open area's one lane, as sumolib reads it: 600 m long, its own width wide
+    import sumolib
+
+    (lane,) = sumolib.net.readNet(str(OPEN_AREA)).getEdge("WE").getLanes()
+    (x0, y0), (x1, _) = lane.getShape()
+    w = lane.getWidth()
+    assert shapely.Polygon(poly.vertices).area == pytest.approx((x1 - x0) * w, rel=1e-6)
+    assert poly.vertices[:, 0].min() == pytest.approx(x0)
+    assert poly.vertices[:, 1].max() == pytest.approx(y0 + w / 2)
     assert road.get_zorder() < min(p.get_zorder() for p in agent_patches(ax))
     assert len(agent_patches(ax)) == 15 * 6
 
