@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .core.controller import FormationController
-from .metrics import FormationClock, formation_errors, min_gaps
+from .metrics import FormationClock, formation_errors
 from .progress import Progress
 from .recording import Recorder
 from .scenario import Scenario
@@ -48,7 +48,7 @@ def run(scenario: Scenario, out_dir, quiet: bool = True) -> RunResult:
 
     def observe(t, q, cmd, force=False):
         nonlocal min_agent, min_obstacle
-        agent_gap, obstacle_gap = min_gaps(q, agents, obstacles)
+        agent_gap, obstacle_gap = cmd.agent_gap_m, cmd.obstacle_gap_m
         min_agent = min(min_agent, float(agent_gap.min(initial=np.inf)))
         min_obstacle = min(min_obstacle, float(obstacle_gap.min(initial=np.inf)))
         clock.update(t, q, cmd.q_formation)

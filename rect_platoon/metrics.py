@@ -1,4 +1,4 @@
-"""Run metrics: gaps over all pairs, formation time, tracking errors."""
+"""Run metrics: gaps of the pairs that can touch, formation time, tracking errors."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import numpy as np
 
 from .core.geometry import rect_circle_distance, rect_rect_distance
 from .core.model import Agents, Obstacles
+from .core.neighbours import neighbour_pairs
 from .core.potentials import wrap_angle
 
 FORMATION_POSITION_TOL_M = 0.5
@@ -13,8 +14,10 @@ FORMATION_HEADING_TOL_RAD = 0.1
 
 
 def pair_gaps(q: np.ndarray, agents: Agents):
-    """Signed gaps of all agent pairs: (i, j, d) with i < j."""
-    i, j = np.triu_indices(agents.n, k=1)
+    """Signed gaps (i, j, d), i < j, of the agent pairs that can touch: centres within two
+    half-diagonals (a k-d tree search; every other pair is apart)."""
+    r = agents.half_diagonal_m
+    i, j, _ = neighbour_pairs(q[:, :2], 2 * float(r.max(initial=0.0)) + 1e-9)
     L, W = agents.length_m, agents.width_m
     d = rect_rect_distance(
         q[i, 0], q[i, 1], q[i, 2], L[i], W[i], q[j, 0], q[j, 1], q[j, 2], L[j], W[j]
@@ -34,16 +37,6 @@ def obstacle_gaps(q: np.ndarray, agents: Agents, obstacles: Obstacles):
     ]
     gaps = np.column_stack(cols) if cols else np.zeros((agents.n, 0))
     return gaps, obstacles.rect_ids + obstacles.circle_ids
-
-
-def min_gaps(q: np.ndarray, agents: Agents, obstacles: Obstacles):
-    """Each agent's least gap to any other agent and to any obstacle (inf where none)."""
-    agent_gap = np.full(agents.n, np.inf)
-    i, j, d = pair_gaps(q, agents)
-    np.minimum.at(agent_gap, i, d)
-    np.minimum.at(agent_gap, j, d)
-    gaps, _ = obstacle_gaps(q, agents, obstacles)
-    return agent_gap, gaps.min(axis=1, initial=np.inf)
 
 
 def formation_errors(q: np.ndarray, q_form: np.ndarray):

@@ -7,8 +7,9 @@ trajectories.csv: time_s, agent_id, x_m, y_m, heading_rad, length_m, width_m,
     ref_x_m, ref_y_m, ref_heading_rad (q_id, the reference tracked now),
     form_x_m, form_y_m, form_heading_rad (q_if, the formation reference),
     mode (tracking / escaping / yielding), min_agent_gap_m, min_obstacle_gap_m
-    (the agent's least gap to any other agent / obstacle at that time; empty when there is
-    none).
+    (the agent's least gap to the other agents in range, its communication range or theirs,
+    and to the obstacles within its sensing range, at that time; empty when there is none:
+    anything farther is at least R_i - r_i - r_max, nu_i - r_i away).
 obstacles.csv: time_s, obstacle_id, kind (rect or circle), x_m, y_m, heading_rad, length_m,
     width_m, radius_m (empty where the kind has none), source.
 """

@@ -23,11 +23,12 @@ import shapely
 from .core.controller import FormationController
 from .core.formations import PathFormation, Subset
 from .core.model import Agents, ControlParams, Obstacles
-from .metrics import FormationClock, formation_errors, min_gaps
+from .metrics import FormationClock, formation_errors
 from .recording import Recorder
 
 INVALID_M = -1073741824.0  # SUMO's INVALID_DOUBLE_VALUE, read for a vehicle not in the network
 SCENARIO_POLYGON_PREFIX = "rect_platoon:"  # polygons the bridge adds for scenario obstacles
+_POSITION, _ANGLE = 0x42, 0x43  # TraCI's VAR_POSITION, VAR_ANGLE (the same in libsumo)
 
 
 class SumoError(RuntimeError):
@@ -322,6 +323,8 @@ class Platoon:
         obstacles; ``polygon_types`` restricts them to those types.
     recorder : a :class:`~rect_platoon.recording.Recorder` to write trajectories.csv and
         obstacles.csv as the run goes, or None.
+    read : how poses are read: "calls" (getPosition, getAngle), "subscriptions" (one result
+        per step), or "auto": subscriptions over traci, calls with libsumo (measured faster).
     yield_on_road : for a road-following formation (one with ``set_speed``, a
         :class:`PathFormation`): the reference drives like a car. Choice (the paper's
         reference ignores what is ahead): each step its speed is the largest, up to the
@@ -358,6 +361,7 @@ class Platoon:
         standstill_gap_m: float = 2.0,
         lane_margin_m: float = 0.5,
         check_known: bool = True,
+        read: str = "auto",
     ):
         if sum(x is not None for x in (vehicles, prefix, vtype)) != 1:
             raise ValueError("vehicles, prefix, vtype: expected exactly one of them")
@@ -391,6 +395,12 @@ class Platoon:
         self.recorder = recorder
         self.log = log or (lambda event: None)
         self.errors = _exceptions()
+        if read not in ("auto", "calls", "subscriptions"):
+            raise ValueError(f"read: expected 'auto', 'calls' or 'subscriptions', got {read!r}")
+        # measured (benchmarks/scale.py): over traci's socket a subscription saves a round
+        # trip per value; in libsumo the calls are as cheap, and need no bookkeeping
+        is_libsumo = getattr(conn, "__name__", "") == "libsumo"
+        self._subscribe = read == "subscriptions" or (read == "auto" and not is_libsumo)
         self.yield_on_road = yield_on_road and hasattr(formation, "set_speed")
         self.headway_s, self.standstill_gap_m = headway_s, standstill_gap_m
         self.lane_margin_m = lane_margin_m
@@ -409,7 +419,7 @@ class Platoon:
         self.dropped: set[str] = set()
         self._over: set[str] = set()
         self._not_wanted: set[str] = set()
-        self._last_q: dict[str, np.ndarray] = {}
+        self._last_q: tuple[list[str], np.ndarray] = ([], np.zeros((0, 3)))
         self._vehicles: dict[str, _Seen] = {}
         self._persons: dict[str, _Seen] = {}
         self._polygons: dict[str, tuple] = {}
@@ -478,12 +488,14 @@ class Platoon:
         self.steps += 1
         self._observe(t, q, first, obstacles)
         failed = []
-        for k, vid in enumerate(self.ids):
+        fx, fy, ang = centre_to_front(cmd_q[:, 0], cmd_q[:, 1], cmd_q[:, 2], self.length_m)
+        move = conn.vehicle.moveToXY
+        for vid, x, y, a in zip(self.ids, fx.tolist(), fy.tolist(), ang.tolist()):
             try:
-                _move(conn, vid, *cmd_q[k], self.length_m[k])
-                self._last_q[vid] = cmd_q[k]
+                move(vid, "", -1, x, y, angle=a, keepRoute=2)
             except self.errors:
                 failed.append(vid)
+        self._last_q = (list(self.ids), cmd_q)  # where each was sent, for _put_back
         for vid in failed:
             self._drop(vid, t, "removed from the simulation")
 
@@ -514,7 +526,8 @@ class Platoon:
 
     def _pick_up(self, present, t):
         """Take control of the vehicles that have departed (new ones take free slots)."""
-        new = [v for v in sorted(present) if self._wanted(v)]
+        fresh = present - self._controlled - self._not_wanted - self.dropped
+        new = [v for v in sorted(fresh) if self._wanted(v)]
         if self.listed is not None:
             new.sort(key=self.listed.index)
         if not new:
@@ -536,6 +549,8 @@ class Platoon:
                 continue  # moveToXY is ignored while parking: take it when it drives
             conn.vehicle.setSpeedMode(vid, 0)
             conn.vehicle.setLaneChangeMode(vid, 0)
+            if self._subscribe:
+                conn.vehicle.subscribe(vid, (_POSITION, _ANGLE))
             self._limits[vid] = float(conn.vehicle.getMaxSpeed(vid))
             self._accel[vid] = float(conn.vehicle.getAccel(vid))
             self.ids.append(vid)
@@ -581,22 +596,37 @@ class Platoon:
     def _read_controlled(self, present, t) -> np.ndarray:
         """Centre poses of the controlled vehicles; drops the ones SUMO no longer has."""
         conn = self.conn
-        q = np.empty((len(self.ids), 3))
+        n = len(self.ids)
+        front: list = [(0.0, 0.0)] * n
+        angle: list = [0.0] * n
+        put_back = np.zeros(n, dtype=bool)
         gone = []
+        results = conn.vehicle.getAllSubscriptionResults() if self._subscribe else {}
+        get_position, get_angle = conn.vehicle.getPosition, conn.vehicle.getAngle
         for k, vid in enumerate(self.ids):
             try:
-                fx, fy = conn.vehicle.getPosition(vid)
-                if vid not in present or fx == INVALID_M:
-                    # off-road and not moved in the last step (the user's loop skipped us):
-                    # SUMO parks it out of the network until the next move. Put it back.
-                    if vid not in self._last_q:
-                        raise self.errors[0](f"Vehicle '{vid}' is not in the network")
-                    q[k] = self._last_q[vid]
-                    self._event(t, vid, "was not moved for a step; put back where it was")
+                if vid in present:
+                    r = results.get(vid)
+                    if r is not None:
+                        front[k], angle[k] = r[_POSITION], r[_ANGLE]
+                    else:
+                        front[k], angle[k] = get_position(vid), get_angle(vid)
                     continue
-                q[k] = front_to_centre(fx, fy, conn.vehicle.getAngle(vid), self.length_m[k])
+                get_position(vid)  # raises if SUMO no longer has it
+                # off-road and not moved in the last step (the user's loop skipped us): SUMO
+                # parks it out of the network until the next move. Put it back.
+                if vid not in self._last_q[0]:
+                    raise self.errors[0](f"Vehicle '{vid}' is not in the network")
+                put_back[k] = True
+                self._event(t, vid, "was not moved for a step; put back where it was")
             except self.errors:
                 gone.append(vid)
+        front, angle = np.array(front, dtype=float).reshape(n, 2), np.array(angle, dtype=float)
+        x, y, h = front_to_centre(front[:, 0], front[:, 1], angle, self.length_m)
+        q = np.column_stack([x, y, h])
+        for k in np.flatnonzero(put_back):
+            last_ids, last_q = self._last_q
+            q[k] = last_q[last_ids.index(self.ids[k])]
         if gone:
             keep = [k for k, v in enumerate(self.ids) if v not in gone]
             for vid in gone:
@@ -610,7 +640,6 @@ class Platoon:
 
     def _drop(self, vid, t, why, rebuild=True):
         self.dropped.add(vid)
-        self._last_q.pop(vid, None)
         self._event(t, vid, f"dropped: {why}")
         if rebuild and vid in self.ids:
             old_ids, old_slots = list(self.ids), list(self.slots)
@@ -630,10 +659,7 @@ class Platoon:
         conn = self.conn
         rects, rect_v, rect_ids, rect_src = [], [], [], []
         circles, circ_v, circ_ids, circ_src = [], [], [], []
-        controlled = set(self.ids)
-        for vid in present:
-            if vid in controlled:
-                continue
+        for vid in present - self._controlled:
             seen = self._vehicles.get(vid)
             if seen is None:
                 seen = _Seen(conn.vehicle.getLength(vid), conn.vehicle.getWidth(vid))
@@ -757,7 +783,7 @@ class Platoon:
 
     def _observe(self, t, q, cmd, obstacles):
         agents = self.controller.agents
-        agent_gap, obstacle_gap = min_gaps(q, agents, obstacles)
+        agent_gap, obstacle_gap = cmd.agent_gap_m, cmd.obstacle_gap_m
         self.min_agent_gap_m = min(self.min_agent_gap_m, float(agent_gap.min(initial=np.inf)))
         self.min_obstacle_gap_m = min(
             self.min_obstacle_gap_m, float(obstacle_gap.min(initial=np.inf))
@@ -793,6 +819,8 @@ class Platoon:
         """
         for vid in self.ids:
             try:
+                if self._subscribe:
+                    self.conn.vehicle.unsubscribe(vid)
                 self.conn.vehicle.remove(vid)
             except self.errors:
                 pass

@@ -315,7 +315,7 @@ def test_gap_plot_has_the_zero_line_and_the_least_gaps(line_run):
         want = raw.groupby("time_s")[column].min().to_numpy()
         np.testing.assert_allclose(curve.get_ydata(), want)
         lo, hi = ax.get_ylim()
-        assert lo < 0.0 and want.max() <= hi
+        assert lo < 0.0 and np.nanmax(want) <= hi  # empty while nothing is in range
 
 
 def test_mode_timeline_has_a_row_per_agent(line_run):

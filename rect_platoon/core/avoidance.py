@@ -60,6 +60,7 @@ AGENT, RECT, CIRCLE = "agent", "rect", "circle"
 TRACKING, ESCAPING, YIELDING = "tracking", "escaping", "yielding"
 _OCTAGON_STRETCH = 1.0 / np.cos(np.pi / 8)
 LOS_MARGIN_M = 0.1  # clearance beyond the half-diagonal for a vertex to count as in sight
+_TRACKING_REF = (None, 0)  # the stall clock's reference while an agent tracks its formation
 
 
 @dataclass
@@ -103,6 +104,8 @@ class Avoidance:
         self.target = np.full((n, 2), np.nan)
         self._target_key: list[tuple[str, int] | None] = [None] * n
         self._progress_ref: list = [None] * n
+        # _progress_ref[i] == _TRACKING_REF, kept as an array for the vectorised stall test
+        self._progress_tracking = np.zeros(n, dtype=bool)
         self._progress_dist = np.full(n, np.inf)
         self._progress_t = np.zeros(n)
         self._last_rho = np.ones(n)
@@ -133,6 +136,7 @@ class Avoidance:
             new.frame_origin[a] = self.frame_origin[o]
             new.frozen_heading[a] = self.frozen_heading[o]
             new._progress_ref[a] = self._progress_ref[o]
+            new._progress_tracking[a] = self._progress_tracking[o]
             new._progress_dist[a] = self._progress_dist[o]
             new._progress_t[a] = self._progress_t[o]
             new._last_rho[a] = self._last_rho[o]
@@ -201,14 +205,13 @@ class Avoidance:
         self._obstacle_index = {(kind, key): k for kind in keys for k, key in enumerate(keys[kind])}
         stuck = np.zeros(self.n, dtype=bool)
         r = self.half_diag
-        for i in range(self.n):
-            if not self.engaged[i]:
-                dist = float(
-                    np.hypot(*(q[i, :2] - qf[i, :2])) + r[i] * abs(wrap_angle(q[i, 2] - qf[i, 2]))
-                )
-                stuck[i] = dist > self.params.stuck_distance_m and self._stalled(
-                    i, t, dist, None, 0
-                )
+        free = np.array([not e for e in self.engaged], dtype=bool)
+        dist = np.hypot(q[:, 0] - qf[:, 0], q[:, 1] - qf[:, 1]) + r * np.abs(
+            wrap_angle(q[:, 2] - qf[:, 2])
+        )
+        far = np.flatnonzero(free & (dist > self.params.stuck_distance_m))
+        if far.size:
+            stuck[far] = self._stalled_tracking(far, t, dist[far])
         # lines 3-8, with the "in the way" test, and sides (18-21)
         for i, key in [(i, (AGENT, j)) for i, j in close_pairs] + [
             (i, (kind, keys[kind][k])) for i, kind, k in close_obstacles
@@ -225,10 +228,8 @@ class Avoidance:
                 # each other. Move to where the agent fits turned, then carry on.
                 self._make_room(i, key, t, q, qf, agents, obstacles, formation_heading)
 
-        for i in range(self.n):
+        for i in [k for k, e in enumerate(self.engaged) if e]:
             eng = self.engaged[i]
-            if not eng:
-                continue
             # line 31: release what no longer stands in the way (or is gone: an agent that
             # left, an obstacle no longer seen)
             for key in list(eng):
@@ -297,11 +298,31 @@ class Avoidance:
             or self._last_rho[i] == 0
         ):
             self._progress_ref[i], self._progress_dist[i], self._progress_t[i] = ref, dist, t
+            self._progress_tracking[i] = ref == _TRACKING_REF
             return False
         if t - self._progress_t[i] > self.params.stall_time_s:
             self._progress_ref[i] = None
+            self._progress_tracking[i] = False
             return True
         return False
+
+    def _stalled_tracking(self, idx, t, dist) -> np.ndarray:
+        """:meth:`_stalled` with the formation reference, for the agents ``idx`` at once."""
+        reset = (
+            ~self._progress_tracking[idx]
+            | (dist < self._progress_dist[idx] - 0.05)
+            | (self._last_rho[idx] == 0)
+        )
+        for i in idx[reset]:
+            self._progress_ref[i] = _TRACKING_REF
+        self._progress_tracking[idx[reset]] = True
+        self._progress_dist[idx[reset]] = dist[reset]
+        self._progress_t[idx[reset]] = t
+        stalled = ~reset & (t - self._progress_t[idx] > self.params.stall_time_s)
+        for i in idx[stalled]:
+            self._progress_ref[i] = None
+        self._progress_tracking[idx[stalled]] = False
+        return stalled
 
     def _blocks(self, i, key, shape, q, for_engaging):
         """Does object ``key`` stand in agent i's way to its goal?
@@ -353,37 +374,30 @@ class Avoidance:
         p = q[i, :2]
         ang = np.arange(16) * np.pi / 8
         ring = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
-        others = [
-            k
-            for k in range(self.n)
-            if k != i and np.hypot(*(q[k, :2] - p)) <= agents.comm_range_m[i]
-        ]
+        near = np.hypot(q[:, 0] - p[0], q[:, 1] - p[1]) <= agents.comm_range_m[i]
+        near[i] = False
+        others = np.flatnonzero(near)
         h = qf[i, 2]
+        L, W = self.length[i], self.width[i]
         room = None
         for radius in (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0):
             cand = p + radius * ring
             clear = np.full(len(cand), np.inf)
-            L, W = self.length[i], self.width[i]
-            for k in others:
+            if others.size:  # every candidate against every neighbour at once
+                cx, ck = cand[:, None, 0], cand[:, None, 1]
                 d = rect_rect_distance(
-                    cand[:, 0],
-                    cand[:, 1],
-                    h,
-                    L,
-                    W,
-                    q[k, 0],
-                    q[k, 1],
-                    q[k, 2],
-                    agents.length_m[k],
-                    agents.width_m[k],
-                ).dist
-                clear = np.minimum(clear, d)
-            for o in obstacles.rects:
-                d = rect_rect_distance(cand[:, 0], cand[:, 1], h, L, W, *o).dist
-                clear = np.minimum(clear, d)
-            for c in obstacles.circles:
-                d = rect_circle_distance(cand[:, 0], cand[:, 1], h, L, W, *c).dist
-                clear = np.minimum(clear, d)
+                    cx, ck, h, L, W, q[others, 0], q[others, 1], q[others, 2],
+                    agents.length_m[others], agents.width_m[others],
+                ).dist  # fmt: skip
+                clear = np.minimum(clear, d.min(axis=1))
+            if len(obstacles.rects):
+                o = obstacles.rects
+                d = rect_rect_distance(cand[:, None, 0], cand[:, None, 1], h, L, W, *o.T).dist
+                clear = np.minimum(clear, d.min(axis=1))
+            if len(obstacles.circles):
+                c = obstacles.circles
+                d = rect_circle_distance(cand[:, None, 0], cand[:, None, 1], h, L, W, *c.T).dist
+                clear = np.minimum(clear, d.min(axis=1))
             ok = clear >= self.params.eta_m / 2
             if ok.any():
                 dgoal = np.hypot(*(cand - qf[i, :2]).T)
@@ -441,22 +455,26 @@ class Avoidance:
         """rho_i: stand still while a higher-priority agent goes round you (lines 14-17, 35)."""
         n = self.n
         rho = np.ones(n)
-        partners: list[set[int]] = [set() for _ in range(n)]  # sum_j I_ij of line 35
+        partners: dict[int, set[int]] = {}  # sum_j I_ij of line 35
         escaped_by_higher = np.zeros(n, dtype=bool)
-        for i in range(n):
+        engaged = [i for i, e in enumerate(self.engaged) if e]
+        for i in engaged:
             for (kind, j), e in self.engaged[i].items():
                 if kind != AGENT or e.room is not None:
                     continue
-                partners[i].add(j)
-                partners[j].add(i)
+                partners.setdefault(i, set()).add(j)
+                partners.setdefault(j, set()).add(i)
                 if i < j:
                     escaped_by_higher[j] = True
-        involved = np.array([len(p) for p in partners])
+        involved = np.zeros(n, dtype=int)
+        for i, p in partners.items():
+            involved[i] = len(p)
         yielding = escaped_by_higher
         if self.params.yield_rule == "paper":
             yielding &= involved < 2
         rho[yielding] = 0.0
         self._last_rho = rho
-        mode = np.array([ESCAPING if self.engaged[i] else TRACKING for i in range(n)], dtype=object)
+        mode = np.full(n, TRACKING, dtype=object)
+        mode[engaged] = ESCAPING
         mode[yielding] = YIELDING
         return rho, mode

@@ -28,8 +28,10 @@ import numpy as np
 
 from .avoidance import AGENT, CIRCLE, RECT, TRACKING, Avoidance
 from .formations import Formation
-from .geometry import point_rect, rect_circle_distance, rect_rect_distance
+from .geometry import point_rect, rect_circle_distance
+from .kernels import accumulate_pairs, agent_pairs_distance, pair_distance
 from .model import Agents, ControlParams, Obstacles
+from .neighbours import neighbour_pairs, obstacle_candidates
 from .potentials import repulsion, wrap_angle
 
 
@@ -41,7 +43,9 @@ class Command:
     tracking (n,) marks agents whose q_id is q_if; repulse (n, 3) is -(c1 D, c2 E), the
     velocity the collision and obstacle potentials ask for; clearance_m (n,) is g_i;
     mode (n,) is tracking / escaping / yielding; u (n, 3) is the commanded velocity [49];
-    obstacle_time_s (n,) is the longest sub-step agent i's moving obstacles allow.
+    obstacle_time_s (n,) is the longest sub-step agent i's moving obstacles allow;
+    agent_gap_m, obstacle_gap_m (n,) are each agent's least gap to the agents in range (it
+    sees them or they see it) and to the obstacles it senses (inf where there are none).
     """
 
     rho: np.ndarray
@@ -54,6 +58,8 @@ class Command:
     mode: np.ndarray
     u: np.ndarray
     obstacle_time_s: np.ndarray
+    agent_gap_m: np.ndarray | None = None
+    obstacle_gap_m: np.ndarray | None = None
 
 
 class FormationController:
@@ -67,8 +73,18 @@ class FormationController:
         self.agents = agents
         self.formation = formation
         self.avoidance = Avoidance(agents.n, params, agents.length_m, agents.width_m)
-        i, j = np.triu_indices(agents.n, k=1)
-        self._pairs = (i, j)
+        self._numba = params.kernel != "numpy"
+        self._sees = (np.zeros(0, bool), np.zeros(0, bool))
+
+    def agent_pairs(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """The pairs (i < j, in lexicographic order) where one sees the other: centres within
+        R_i or R_j. Found with a k-d tree (about N log N), never over all N^2 pairs."""
+        ag = self.agents
+        i, j, d = neighbour_pairs(q[:, :2], float(ag.comm_range_m.max()))
+        sees_ij, sees_ji = d <= ag.comm_range_m[i], d <= ag.comm_range_m[j]
+        keep = sees_ij | sees_ji
+        self._sees = (sees_ij[keep], sees_ji[keep])
+        return i[keep], j[keep]
 
     def with_agents(self, agents: Agents, formation, old_of_new) -> "FormationController":
         """The controller for a changed set of agents (a co-simulation's vehicles come and go).
@@ -89,36 +105,22 @@ class FormationController:
         grad = np.zeros((n, 3))  # Omega of [48] without the goal term: (D_i, E_i)
         r = ag.half_diagonal_m
         clearance = np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
+        agent_gap, obstacle_gap = np.full(n, np.inf), np.full(n, np.inf)
 
         close_pairs: list[tuple[int, int]] = []
-        i, j = self._pairs
+        i, j = self.agent_pairs(q)
         if i.size:
-            centre = np.hypot(q[j, 0] - q[i, 0], q[j, 1] - q[i, 1])
-            sees_ij, sees_ji = centre <= ag.comm_range_m[i], centre <= ag.comm_range_m[j]
-            keep = sees_ij | sees_ji
-            i, j, sees_ij, sees_ji = i[keep], j[keep], sees_ij[keep], sees_ji[keep]
-            if i.size:
-                pd = rect_rect_distance(
-                    q[i, 0],
-                    q[i, 1],
-                    q[i, 2],
-                    ag.length_m[i],
-                    ag.width_m[i],
-                    q[j, 0],
-                    q[j, 1],
-                    q[j, 2],
-                    ag.length_m[j],
-                    ag.width_m[j],
-                )
-                _, dbeta = repulsion(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
-                # [29]: beta_ij enters phi once; each agent descends it w.r.t. its own pose
-                np.add.at(grad, i[sees_ij], (dbeta[:, None] * pd.grad_i)[sees_ij])
-                np.add.at(grad, j[sees_ji], (dbeta[:, None] * pd.grad_j)[sees_ji])
-                np.minimum.at(clearance, i[sees_ij], pd.dist[sees_ij])
-                np.minimum.at(clearance, j[sees_ji], pd.dist[sees_ji])
-                close = pd.dist < p.mu_m
-                close_pairs = [(a, b) for a, b in zip(i[close & sees_ij], j[close & sees_ij])]
-                close_pairs += [(b, a) for a, b in zip(i[close & sees_ji], j[close & sees_ji])]
+            sees_ij, sees_ji = self._sees
+            pd = agent_pairs_distance(q, ag.length_m, ag.width_m, i, j, self._numba)
+            _, dbeta = repulsion(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
+            # [29]: beta_ij enters phi once; each agent descends it w.r.t. its own pose
+            accumulate_pairs(
+                i, j, sees_ij, sees_ji, pd.dist, dbeta, pd.grad_i, pd.grad_j, grad, clearance,
+                agent_gap, self._numba,
+            )  # fmt: skip
+            close = pd.dist < p.mu_m
+            close_pairs = [(a, b) for a, b in zip(i[close & sees_ij], j[close & sees_ij])]
+            close_pairs += [(b, a) for a, b in zip(i[close & sees_ji], j[close & sees_ji])]
 
         close_obstacles: list[tuple[int, str, int]] = []
         # the longest sub-step each agent allows its moving obstacles, unseen ones included
@@ -129,17 +131,17 @@ class FormationController:
         for kind, arr in ((RECT, obstacles.rects), (CIRCLE, obstacles.circles)):
             if not len(arr):
                 continue
-            ai, ok = np.divmod(np.arange(n * len(arr)), len(arr))
+            ai, ok = obstacle_candidates(q, ag.sensing_range_m, arr, kind == RECT)
+            o = arr[ok]
             if kind == RECT:
-                o = arr[ok]
                 seen = point_rect(q[ai, 0], q[ai, 1], *o.T).dist <= ag.sensing_range_m[ai]
                 ai, ok = ai[seen], ok[seen]
                 o = arr[ok]
-                od = rect_rect_distance(
-                    q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai], ag.width_m[ai], *o.T
-                )
+                od = pair_distance(
+                    q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai], ag.width_m[ai], *o.T,
+                    use_numba=self._numba,
+                )  # fmt: skip
             else:
-                o = arr[ok]
                 centre_gap = np.hypot(q[ai, 0] - o[:, 0], q[ai, 1] - o[:, 1]) - o[:, 2]
                 seen = centre_gap <= ag.sensing_range_m[ai]
                 ai, ok = ai[seen], ok[seen]
@@ -154,6 +156,7 @@ class FormationController:
             )  # [32]
             np.add.at(grad, ai, dtheta[:, None] * od.grad_i)
             np.minimum.at(clearance, ai, od.dist)
+            np.minimum.at(obstacle_gap, ai, od.dist)
             vel = obstacles.rect_velocity if kind == RECT else obstacles.circle_velocity
             v = np.hypot(vel[ok, 0], vel[ok, 1])
             moving = v > 0
@@ -190,7 +193,18 @@ class FormationController:
         # collision potential, so the agent it yields to can nudge it aside in a crowd.
         u = rho[:, None] * (-gain * err + q_ref_dot) + repulse
         return Command(
-            rho, q_ref, q_ref_dot, q_f, tracking, repulse, clearance, mode, u, obstacle_time
+            rho,
+            q_ref,
+            q_ref_dot,
+            q_f,
+            tracking,
+            repulse,
+            clearance,
+            mode,
+            u,
+            obstacle_time,
+            agent_gap,
+            obstacle_gap,
         )
 
     # ----- the integrator -------------------------------------------------------------------
@@ -215,7 +229,11 @@ class FormationController:
             else:
                 cmd = self.command(t, q, obstacles.advanced(t - start))
             bound = p.guard_fraction * cmd.clearance_m / 2
-            speed = np.hypot(cmd.u[:, 0], cmd.u[:, 1]) + np.abs(cmd.u[:, 2]) * r
+            # how fast each agent's points can move, its speed and turn-rate limits applied
+            # (the guard below holds whatever h is; this only keeps h from being needlessly
+            # short when a far reference asks for more speed than an agent may have)
+            speed = np.minimum(np.hypot(cmd.u[:, 0], cmd.u[:, 1]), ag.max_speed_mps)
+            speed = speed + np.minimum(np.abs(cmd.u[:, 2]), ag.max_turn_rate_radps) * r
             moving = speed > 0
             h = min(end - t, p.max_substep_s)
             if moving.any():

@@ -36,6 +36,8 @@ class ControlParams:
     Integrator: a sub-step may use at most ``guard_fraction`` of a clearance; sub-steps are at
     most ``max_substep_s`` and at least ``min_substep_s`` long (below that the guard scales the
     motion down instead of shortening the step).
+    ``kernel``: "auto" (the compiled pair geometry where numba is installed), "numba" or
+    "numpy" (the reference; both give the same commands to 1e-9).
     """
 
     c1: float = 1e4
@@ -61,6 +63,7 @@ class ControlParams:
     guard_fraction: float = 0.5
     max_substep_s: float = 0.05
     min_substep_s: float = 1e-3
+    kernel: str = "auto"
 
     def __post_init__(self):
         for name in (
@@ -99,6 +102,8 @@ class ControlParams:
             raise ValueError(
                 f"agent_engagement: expected 'stuck' or 'distance', got {self.agent_engagement!r}"
             )
+        if self.kernel not in ("auto", "numba", "numpy"):
+            raise ValueError(f"kernel: expected 'auto', 'numba' or 'numpy', got {self.kernel!r}")
         if not 0 < self.guard_fraction < 1:
             raise ValueError(
                 f"guard_fraction: expected a number in (0, 1), got {self.guard_fraction}"

@@ -1,0 +1,210 @@
+"""Compiled (numba) versions of the hot pair geometry, and the switch between them and numpy.
+
+The numpy functions of :mod:`rect_platoon.core.geometry` are the reference; the kernels here
+compute the same thing pair by pair in one compiled loop (same formulas, same tie-breaks), and
+``tests/test_kernels.py`` holds the two to 1e-9. :func:`pair_distance` picks the kernel when
+numba is importable and ``use_numba`` is true.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .geometry import PairDistance, rect_rect_distance
+
+try:
+    import numba
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - numba is a dependency; this keeps the core importable
+    HAVE_NUMBA = False
+
+
+def _point_rect2(px, py, x, y, c, s, hb, ha):
+    """point_rect of geometry.py for one point and one rectangle (cos, sin given), without
+    its square root: (squared distance, closest point, offset from it in the body frame)."""
+    dx, dy = px - x, py - y
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    qx = min(max(lx, -hb), hb)
+    qy = min(max(ly, -ha), ha)
+    fx, fy = lx - qx, ly - qy
+    return fx * fx + fy * fy, x + c * qx - s * qy, y + s * qx + c * qy, fx, fy
+
+
+def _half_extent(b, a, c, s, ax, ay):
+    return b / 2 * abs(c * ax + s * ay) + a / 2 * abs(-s * ax + c * ay)
+
+
+def _rect_rect(xi, yi, ci, si, bi, ai, xj, yj, cj, sj, bj, aj, out, k):
+    """rect_rect_distance of geometry.py for pair k (headings as cos, sin): out[k] = dist,
+    grad_i (3), grad_j (3)."""
+    best = math.inf
+    best_side = 0
+    fx = fy = wix = wiy = wjx = wjy = 0.0
+    # vertices of i against j (indices 0-3), then of j against i (4-7); the first minimum
+    # wins, as np.argmin does; squared distances order the same way
+    for side in range(2):
+        for v in range(4):
+            sb = 1.0 if v < 2 else -1.0
+            sa = 1.0 if v == 0 or v == 3 else -1.0
+            if side == 0:
+                hb, ha = bi / 2 * sb, ai / 2 * sa
+                vx, vy = xi + hb * ci - ha * si, yi + hb * si + ha * ci
+                d2, cx, cy, gx, gy = _point_rect2(vx, vy, xj, yj, cj, sj, bj / 2, aj / 2)
+            else:
+                hb, ha = bj / 2 * sb, aj / 2 * sa
+                vx, vy = xj + hb * cj - ha * sj, yj + hb * sj + ha * cj
+                d2, cx, cy, gx, gy = _point_rect2(vx, vy, xi, yi, ci, si, bi / 2, ai / 2)
+            if d2 < best:
+                best, best_side, fx, fy = d2, side, gx, gy
+                if side == 0:
+                    wix, wiy, wjx, wjy = vx, vy, cx, cy
+                else:
+                    wix, wiy, wjx, wjy = cx, cy, vx, vy
+    dist = math.sqrt(best)
+    # the unit vector from j towards i, in the world frame (body frame of the rectangle the
+    # winning vertex was tested against)
+    c, s = (cj, sj) if best_side == 0 else (ci, si)
+    if dist > 0:
+        ux, uy = fx / dist, fy / dist
+    else:
+        ux, uy = 0.0, 0.0
+    nx, ny = c * ux - s * uy, s * ux + c * uy
+    if best_side == 1:
+        nx, ny = -nx, -ny
+    dx, dy = xj - xi, yj - yi
+    sep = -math.inf
+    for axis in range(4):
+        if axis == 0:
+            ax, ay = ci, si
+        elif axis == 1:
+            ax, ay = -si, ci
+        elif axis == 2:
+            ax, ay = cj, sj
+        else:
+            ax, ay = -sj, cj
+        sp = (
+            abs(dx * ax + dy * ay)
+            - _half_extent(bi, ai, ci, si, ax, ay)
+            - _half_extent(bj, aj, cj, sj, ax, ay)
+        )
+        sep = max(sep, sp)
+    if sep <= 0:  # overlap: minus the penetration depth, pushed along the centre line
+        dist = sep
+        cx, cy = xi - xj, yi - yj
+        cn = math.sqrt(cx * cx + cy * cy)
+        if cn > 0:
+            nx, ny = cx / cn, cy / cn
+        else:
+            nx, ny = 1.0, 0.0
+        wix, wiy, wjx, wjy = xi, yi, xj, yj
+    out[k, 0] = dist
+    out[k, 1] = nx
+    out[k, 2] = ny
+    out[k, 3] = -nx * (wiy - yi) + ny * (wix - xi)
+    out[k, 4] = -nx
+    out[k, 5] = -ny
+    out[k, 6] = nx * (wjy - yj) - ny * (wjx - xj)
+
+
+def _rect_rect_all(xi, yi, pi, bi, ai, xj, yj, pj, bj, aj):
+    n = xi.shape[0]
+    out = np.empty((n, 7))
+    for k in range(n):
+        ci, si, cj, sj = math.cos(pi[k]), math.sin(pi[k]), math.cos(pj[k]), math.sin(pj[k])
+        _rect_rect(xi[k], yi[k], ci, si, bi[k], ai[k], xj[k], yj[k], cj, sj, bj[k], aj[k], out, k)
+    return out
+
+
+def _rect_rect_pairs(x, y, phi, b, a, ii, jj):
+    """Pairs (ii[k], jj[k]) of one set of rectangles; each cos and sin is taken once."""
+    c, s = np.cos(phi), np.sin(phi)
+    out = np.empty((ii.shape[0], 7))
+    for k in range(ii.shape[0]):
+        i, j = ii[k], jj[k]
+        _rect_rect(x[i], y[i], c[i], s[i], b[i], a[i], x[j], y[j], c[j], s[j], b[j], a[j], out, k)
+    return out
+
+
+def _accumulate(i, j, sees_ij, sees_ji, dist, dbeta, gi, gj, grad, clearance, gap):
+    """grad[i] += dbeta gi where i sees j, grad[j] += dbeta gj where j sees i, in pair order;
+    clearance = the least gap each agent sees; gap = the least gap of each agent's pairs."""
+    for k in range(i.shape[0]):
+        gap[i[k]] = min(gap[i[k]], dist[k])
+        gap[j[k]] = min(gap[j[k]], dist[k])
+    for k in range(i.shape[0]):
+        if sees_ij[k]:
+            a = i[k]
+            for c in range(3):
+                grad[a, c] += dbeta[k] * gi[k, c]
+            clearance[a] = min(clearance[a], dist[k])
+    for k in range(i.shape[0]):
+        if sees_ji[k]:
+            b = j[k]
+            for c in range(3):
+                grad[b, c] += dbeta[k] * gj[k, c]
+            clearance[b] = min(clearance[b], dist[k])
+
+
+def accumulate_pairs(
+    i, j, sees_ij, sees_ji, dist, dbeta, gi, gj, grad, clearance, gap, use_numba=True
+):
+    """Each agent's share of the pair terms (in place): the gradient of [29], the least gap it
+    sees (its clearance), and the least gap of all its pairs (what is recorded).
+
+    The numpy path sums with np.add.at in the same order (i-side for all pairs, then j-side).
+    """
+    if use_numba and HAVE_NUMBA:
+        _accumulate(i, j, sees_ij, sees_ji, dist, dbeta, gi, gj, grad, clearance, gap)
+        return
+    np.minimum.at(gap, i, dist)
+    np.minimum.at(gap, j, dist)
+    np.add.at(grad, i[sees_ij], (dbeta[:, None] * gi)[sees_ij])
+    np.add.at(grad, j[sees_ji], (dbeta[:, None] * gj)[sees_ji])
+    np.minimum.at(clearance, i[sees_ij], dist[sees_ij])
+    np.minimum.at(clearance, j[sees_ji], dist[sees_ji])
+
+
+if HAVE_NUMBA:
+    _jit = numba.njit(cache=True, nogil=True)
+    _accumulate = _jit(_accumulate)
+    _point_rect2 = _jit(_point_rect2)
+    _half_extent = _jit(_half_extent)
+    _rect_rect = _jit(_rect_rect)
+    _rect_rect_all = _jit(_rect_rect_all)
+    _rect_rect_pairs = _jit(_rect_rect_pairs)
+
+
+def agent_pairs_distance(q, length, width, i, j, use_numba=True) -> PairDistance:
+    """rect_rect_distance of the agent pairs (i[k], j[k]) of poses q (n, 3)."""
+    if not (use_numba and HAVE_NUMBA):
+        return rect_rect_distance(
+            q[i, 0], q[i, 1], q[i, 2], length[i], width[i], q[j, 0], q[j, 1], q[j, 2], length[j],
+            width[j],
+        )  # fmt: skip
+    out = _rect_rect_pairs(
+        np.ascontiguousarray(q[:, 0]),
+        np.ascontiguousarray(q[:, 1]),
+        np.ascontiguousarray(q[:, 2]),
+        np.asarray(length, dtype=float),
+        np.asarray(width, dtype=float),
+        np.asarray(i, dtype=np.int64),
+        np.asarray(j, dtype=np.int64),
+    )
+    return PairDistance(np.ascontiguousarray(out[:, 0]), out[:, 1:4], out[:, 4:7])
+
+
+def pair_distance(xi, yi, phii, bi, ai, xj, yj, phij, bj, aj, use_numba=True) -> PairDistance:
+    """rect_rect_distance over 1-d arrays of pairs, compiled when numba is there."""
+    if not (use_numba and HAVE_NUMBA):
+        return rect_rect_distance(xi, yi, phii, bi, ai, xj, yj, phij, bj, aj)
+    args = np.broadcast_arrays(
+        *(np.asarray(v, dtype=float) for v in (xi, yi, phii, bi, ai, xj, yj, phij, bj, aj))
+    )
+    flat = [np.ascontiguousarray(a.reshape(-1)) for a in args]
+    out = _rect_rect_all(*flat)
+    shape = args[0].shape
+    grad_i, grad_j = out[:, 1:4].reshape(shape + (3,)), out[:, 4:7].reshape(shape + (3,))
+    return PairDistance(np.ascontiguousarray(out[:, 0]).reshape(shape), grad_i, grad_j)

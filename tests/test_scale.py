@@ -1,0 +1,217 @@
+"""The fast path (k-d tree search, compiled pair kernels) against plain per-pair references.
+
+The controller's speed-ups must change no result: a controller whose neighbour search,
+obstacle search, pair geometry and accumulation are replaced by plain Python loops over every
+pair gives the same commands, to 1e-9, step after step, on random layouts.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+import rect_platoon.core.controller as controller_module
+from rect_platoon.core import kernels
+from rect_platoon.core.controller import FormationController
+from rect_platoon.core.formations import Formation
+from rect_platoon.core.geometry import PairDistance, rect_rect_distance
+from rect_platoon.core.model import Agents, ControlParams, Obstacles
+from rect_platoon.core.neighbours import neighbour_pairs, obstacle_candidates
+
+# ----- plain per-pair references ------------------------------------------------------------------
+
+
+def plain_neighbour_pairs(xy, radius_m):
+    rows = [
+        (i, j, float(np.hypot(*(xy[j] - xy[i]))))
+        for i, j in itertools.combinations(range(len(xy)), 2)
+        if np.hypot(*(xy[j] - xy[i])) <= radius_m
+    ]
+    if not rows:
+        return np.zeros(0, int), np.zeros(0, int), np.zeros(0)
+    i, j, d = (np.array(c) for c in zip(*rows))
+    return i, j, d
+
+
+def plain_obstacle_candidates(q, reach_m, obstacles, rects):
+    # every agent with every obstacle: the exact sensing test follows in the controller
+    pairs = [(a, k) for a in range(len(q)) for k in range(len(obstacles))]
+    ai, ok = (np.array(c, dtype=int).reshape(-1) for c in zip(*pairs)) if pairs else ([], [])
+    return np.asarray(ai, dtype=int), np.asarray(ok, dtype=int)
+
+
+def plain_pairs_distance(q, length, width, i, j, use_numba=True):
+    out = [
+        rect_rect_distance(*q[a], length[a], width[a], *q[b], length[b], width[b])
+        for a, b in zip(i, j)
+    ]
+    if not out:
+        return PairDistance(np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)))
+    return PairDistance(
+        np.array([float(p.dist) for p in out]),
+        np.array([p.grad_i for p in out]),
+        np.array([p.grad_j for p in out]),
+    )
+
+
+def plain_pair_distance(*args, use_numba=True):
+    return rect_rect_distance(*args)
+
+
+def plain_accumulate(
+    i, j, sees_ij, sees_ji, dist, dbeta, gi, gj, grad, clearance, gap, use_numba=True
+):
+    for k in range(len(i)):
+        gap[i[k]] = min(gap[i[k]], dist[k])
+        gap[j[k]] = min(gap[j[k]], dist[k])
+    for k in range(len(i)):
+        if sees_ij[k]:
+            grad[i[k]] += dbeta[k] * gi[k]
+            clearance[i[k]] = min(clearance[i[k]], dist[k])
+    for k in range(len(i)):
+        if sees_ji[k]:
+            grad[j[k]] += dbeta[k] * gj[k]
+            clearance[j[k]] = min(clearance[j[k]], dist[k])
+
+
+@pytest.fixture
+def plain(monkeypatch):
+    """Switch the controller module to the per-pair references for the duration of a test."""
+
+    def use():
+        for name, fn in (
+            ("neighbour_pairs", plain_neighbour_pairs),
+            ("obstacle_candidates", plain_obstacle_candidates),
+            ("agent_pairs_distance", plain_pairs_distance),
+            ("pair_distance", plain_pair_distance),
+            ("accumulate_pairs", plain_accumulate),
+        ):
+            monkeypatch.setattr(controller_module, name, fn)
+
+    return use
+
+
+def random_layout(seed, n, m_rect=4, m_circle=4, moving=True):
+    """Agents of mixed sizes on a jittered grid (about 10 neighbours each within 10 m), a
+    formation that moves them a little, rectangle and circle obstacles, some moving."""
+    rng = np.random.default_rng(seed)
+    g = np.sqrt(np.pi * 100 / 10)
+    k = int(np.ceil(np.sqrt(n)))
+    cells = np.array([(a, b) for a in range(k) for b in range(k)][:n], dtype=float)
+    xy = (cells + 0.5) * g + rng.uniform(-0.1, 0.1, (n, 2)) * g
+    head = rng.uniform(-np.pi, np.pi, n)
+    length, width = rng.uniform(2.0, 3.5, n), rng.uniform(0.8, 1.2, n)
+    q = np.column_stack([xy, head])
+    pts = np.column_stack([xy + rng.uniform(-4, 4, (n, 2)), head + rng.uniform(-1, 1, n)])
+    side = k * g
+    rects = np.column_stack(
+        [rng.uniform(0, side, m_rect), rng.uniform(-8, -4, m_rect), rng.uniform(-3, 3, m_rect),
+         rng.uniform(1, 4, m_rect), rng.uniform(1, 3, m_rect)]
+    )  # fmt: skip
+    circles = np.column_stack(
+        [rng.uniform(0, side, m_circle), rng.uniform(side + 4, side + 8, m_circle),
+         rng.uniform(0.3, 2, m_circle)]
+    )  # fmt: skip
+    vr = rng.uniform(-1, 1, (m_rect, 2)) * moving
+    vc = rng.uniform(-1, 1, (m_circle, 2)) * moving
+    obstacles = Obstacles(rects, circles, rect_velocity=vr, circle_velocity=vc)
+    agents = Agents(length, width, comm_range_m=rng.uniform(8, 12, n), sensing_range_m=12.0)
+    formation = Formation("points", n, speed_mps=0.5, points=tuple(map(tuple, pts)))
+    return q, agents, formation, obstacles
+
+
+def _run(q, agents, formation, obstacles, steps, dt, kernel):
+    ctl = FormationController(ControlParams(kernel=kernel), agents, formation)
+    out, t = [], 0.0
+    for _ in range(steps):
+        cmd = ctl.command(t, q, obstacles)
+        out.append(cmd)
+        q, _, _ = ctl.step(t, q, dt, obstacles, first=cmd)
+        obstacles = obstacles.advanced(dt)
+        t += dt
+    return out
+
+
+def _same(a, b, tol=1e-9):
+    for name in (
+        "rho", "q_ref", "q_ref_dot", "q_formation", "repulse", "clearance_m", "u", "agent_gap_m",
+        "obstacle_gap_m",
+    ):  # fmt: skip
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.allclose(x, y, rtol=0, atol=tol), (name, np.abs(x - y).max())
+    assert list(a.mode) == list(b.mode)
+    assert np.array_equal(a.tracking, b.tracking)
+    assert np.allclose(a.obstacle_time_s, b.obstacle_time_s, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("kernel", ["auto", "numpy"])
+def test_fast_path_gives_the_commands_of_plain_per_pair_loops(seed, kernel, plain):
+    n = (20, 45, 80)[seed % 3]
+    layout = random_layout(seed, n, moving=seed % 2 == 0)
+    fast = _run(*layout, steps=12, dt=0.2, kernel=kernel)
+    plain()
+    ref = _run(*layout, steps=12, dt=0.2, kernel="numpy")
+    assert any((c.repulse != 0).any() for c in ref)  # the pair terms did act
+    for a, b in zip(fast, ref):
+        _same(a, b)
+
+
+def test_compiled_pair_kernel_equals_numpy_on_awkward_cases():
+    # touching edges, identical rectangles, a plus-sign crossing, 90-degree headings,
+    # coincident centres, far apart, huge coordinates; then random ones
+    cases = [
+        (0, 0, 0, 4, 2, 4, 0, 0, 4, 2),
+        (1, 1, 0.3, 3, 1, 1, 1, 0.3, 3, 1),
+        (0, 0, 0, 10, 1, 0, 0, np.pi / 2, 10, 1),
+        (0, 0, np.pi / 2, 3, 1, 2, 0, 0, 3, 1),
+        (5, 5, 0.1, 3, 1, 5, 5, 2.0, 2, 2),
+        (0, 0, 0, 3, 1, 100, 50, 1, 3, 1),
+        (1e6, -1e6, 0.7, 3, 1, 1e6 + 3, -1e6 + 1, -0.4, 3, 1),
+    ]
+    rng = np.random.default_rng(7)
+    P = 5000
+    rand = np.column_stack(
+        [rng.uniform(0, 8, P), rng.uniform(0, 8, P), rng.uniform(-7, 7, P), rng.uniform(0.3, 6, P),
+         rng.uniform(0.3, 2, P), rng.uniform(0, 8, P), rng.uniform(0, 8, P), rng.uniform(-7, 7, P),
+         rng.uniform(0.3, 6, P), rng.uniform(0.3, 2, P)]
+    )  # fmt: skip
+    allc = np.vstack([np.array(cases, dtype=float), rand])
+    fast = kernels.pair_distance(*allc.T, use_numba=True)
+    ref = rect_rect_distance(*allc.T)
+    assert kernels.HAVE_NUMBA
+    assert np.allclose(fast.dist, ref.dist, rtol=0, atol=1e-9)
+    assert np.allclose(fast.grad_i, ref.grad_i, rtol=0, atol=1e-9)
+    assert np.allclose(fast.grad_j, ref.grad_j, rtol=0, atol=1e-9)
+    assert (ref.dist < 0).sum() > 100 and (ref.dist > 0).sum() > 100  # both regimes covered
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 17, 300])
+def test_neighbour_pairs_are_exactly_the_pairs_within_range(n):
+    rng = np.random.default_rng(n)
+    xy = rng.uniform(0, 60, (n, 2))
+    if n > 2:
+        xy[1] = xy[0]  # coincident points
+    i, j, d = neighbour_pairs(xy, 10.0)
+    ri, rj, rd = plain_neighbour_pairs(xy, 10.0)
+    assert np.array_equal(i, ri) and np.array_equal(j, rj) and np.allclose(d, rd)
+
+
+def test_obstacle_candidates_contain_every_obstacle_within_reach():
+    rng = np.random.default_rng(3)
+    q = np.column_stack([rng.uniform(0, 100, (200, 2)), np.zeros(200)])
+    reach = rng.uniform(5, 15, 200)
+    rects = np.column_stack(
+        [rng.uniform(0, 100, (50, 2)), rng.uniform(-3, 3, 50), rng.uniform(1, 9, (50, 2))]
+    )
+    from rect_platoon.core.geometry import point_rect
+
+    ai, ok = obstacle_candidates(q, reach, rects, True)
+    got = set(zip(ai.tolist(), ok.tolist()))
+    for a in range(200):
+        d = point_rect(q[a, 0], q[a, 1], *rects.T).dist
+        for k in np.flatnonzero(d <= reach[a]):
+            assert (a, int(k)) in got
+    assert len(got) < 200 * 50 / 4  # and it is not everything
