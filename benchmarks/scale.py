@@ -19,7 +19,7 @@ One run prints every figure and ratio of the scale issue:
 * peak memory (resident set, the whole process) of a controller at N = 5000, in a fresh
   process.
 
-Times are medians over repeats (this machine is shared; the median is what a long run sees).
+Times are medians over repeats of each call's CPU time (see :func:`median_ms`).
 """
 
 from __future__ import annotations
@@ -52,13 +52,16 @@ def layout(n: int, seed: int = 0):
 
 
 def median_ms(fn, repeats: int, warmup: int = 2) -> float:
+    """Median CPU time of one call, ms. CPU time (this process's, SUMO's included: libsumo
+    runs in it) rather than wall time, because this machine is shared: other processes
+    stretch the wall clock but not the work a call does."""
     for _ in range(warmup):
         fn()
     times = []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = time.process_time()
         fn()
-        times.append(time.perf_counter() - t)
+        times.append(time.process_time() - t)
     return statistics.median(times) * 1e3
 
 
@@ -195,7 +198,7 @@ def main():
     a = p.parse_args()
     rep = 5 if a.quick else 20
     fig: dict = {}
-    print("controller step (one 0.1 s step) vs ORCA do_step, median ms")
+    print("controller step (one 0.1 s step) vs ORCA do_step, median CPU ms")
     print(f"{'N':>6} {'ours':>9} {'numpy':>9} {'ORCA':>9} {'ours/ORCA':>10} {'sub-steps':>10}")
     for n in (15, 100, 1000, 5000):
         reps = rep if n < 5000 else max(3, rep // 2)
@@ -211,7 +214,7 @@ def main():
     print(f"controller growth N = 1000 -> 5000: {growth:.2f}x (5x the agents)")
     fig["growth_1000_5000"] = growth
 
-    print("\nSUMO, off-road vehicles, median ms per step (bridge: Platoon.step, no recording)")
+    print("\nSUMO, off-road vehicles, median CPU ms per step (bridge: Platoon.step, no recording)")
     print(f"{'api':>8} {'read':>13} {'N':>6} {'floor':>9} {'bridge':>9} {'bridge/floor':>13}"
           f" {'+ recording':>12}")  # fmt: skip
     cases = [("libsumo", "calls", 100), ("libsumo", "subscriptions", 100)]

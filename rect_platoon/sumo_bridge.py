@@ -601,17 +601,30 @@ class Platoon:
         angle: list = [0.0] * n
         put_back = np.zeros(n, dtype=bool)
         gone = []
-        results = conn.vehicle.getAllSubscriptionResults() if self._subscribe else {}
+        results = conn.vehicle.getAllSubscriptionResults() if self._subscribe else None
         get_position, get_angle = conn.vehicle.getPosition, conn.vehicle.getAngle
-        for k, vid in enumerate(self.ids):
-            try:
+        missing = []
+        if results is None and present.issuperset(self.ids):  # the usual case, at C speed
+            front = list(map(get_position, self.ids))
+            angle = list(map(get_angle, self.ids))
+        elif results is None:  # two calls a vehicle
+            for k, vid in enumerate(self.ids):
                 if vid in present:
-                    r = results.get(vid)
-                    if r is not None:
-                        front[k], angle[k] = r[_POSITION], r[_ANGLE]
-                    else:
-                        front[k], angle[k] = get_position(vid), get_angle(vid)
-                    continue
+                    front[k], angle[k] = get_position(vid), get_angle(vid)
+                else:
+                    missing.append(k)
+        else:
+            for k, vid in enumerate(self.ids):
+                r = results.get(vid) if vid in present else None
+                if r is not None:
+                    front[k], angle[k] = r[_POSITION], r[_ANGLE]
+                elif vid in present:
+                    front[k], angle[k] = get_position(vid), get_angle(vid)
+                else:
+                    missing.append(k)
+        for k in missing:
+            vid = self.ids[k]
+            try:
                 get_position(vid)  # raises if SUMO no longer has it
                 # off-road and not moved in the last step (the user's loop skipped us): SUMO
                 # parks it out of the network until the next move. Put it back.

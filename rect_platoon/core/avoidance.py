@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from itertools import compress
 
 import numpy as np
 
@@ -205,7 +206,7 @@ class Avoidance:
         self._obstacle_index = {(kind, key): k for kind in keys for k, key in enumerate(keys[kind])}
         stuck = np.zeros(self.n, dtype=bool)
         r = self.half_diag
-        free = np.array([not e for e in self.engaged], dtype=bool)
+        free = ~np.fromiter(map(bool, self.engaged), dtype=bool, count=self.n)
         dist = np.hypot(q[:, 0] - qf[:, 0], q[:, 1] - qf[:, 1]) + r * np.abs(
             wrap_angle(q[:, 2] - qf[:, 2])
         )
@@ -228,7 +229,7 @@ class Avoidance:
                 # each other. Move to where the agent fits turned, then carry on.
                 self._make_room(i, key, t, q, qf, agents, obstacles, formation_heading)
 
-        for i in [k for k, e in enumerate(self.engaged) if e]:
+        for i in list(compress(range(self.n), self.engaged)):
             eng = self.engaged[i]
             # line 31: release what no longer stands in the way (or is gone: an agent that
             # left, an obstacle no longer seen)
@@ -457,7 +458,7 @@ class Avoidance:
         rho = np.ones(n)
         partners: dict[int, set[int]] = {}  # sum_j I_ij of line 35
         escaped_by_higher = np.zeros(n, dtype=bool)
-        engaged = [i for i, e in enumerate(self.engaged) if e]
+        engaged = list(compress(range(n), self.engaged))
         for i in engaged:
             for (kind, j), e in self.engaged[i].items():
                 if kind != AGENT or e.room is not None:

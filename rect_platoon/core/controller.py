@@ -34,6 +34,8 @@ from .model import Agents, ControlParams, Obstacles
 from .neighbours import neighbour_pairs, obstacle_candidates
 from .potentials import repulsion, wrap_angle
 
+VERLET_SKIN_M = 2.0  # margin of the neighbour list: searched again after 1 m of motion
+
 
 @dataclass(frozen=True)
 class Command:
@@ -75,12 +77,28 @@ class FormationController:
         self.avoidance = Avoidance(agents.n, params, agents.length_m, agents.width_m)
         self._numba = params.kernel != "numpy"
         self._sees = (np.zeros(0, bool), np.zeros(0, bool))
+        self._verlet = None  # (positions at the search, i, j) of the candidate pairs
 
     def agent_pairs(self, q) -> tuple[np.ndarray, np.ndarray]:
         """The pairs (i < j, in lexicographic order) where one sees the other: centres within
-        R_i or R_j. Found with a k-d tree (about N log N), never over all N^2 pairs."""
+        R_i or R_j. Found with a k-d tree (about N log N), never over all N^2 pairs.
+
+        A Verlet list: the tree search runs with a margin (``VERLET_SKIN_M``) and is reused
+        until some agent has moved half the margin since, so no pair can have come into range
+        unseen; each call filters the list by the current distances. Exact, and the search
+        runs once every few steps instead of every sub-step.
+        """
         ag = self.agents
-        i, j, d = neighbour_pairs(q[:, :2], float(ag.comm_range_m.max()))
+        xy = q[:, :2]
+        reach = float(ag.comm_range_m.max())
+        v = self._verlet
+        if v is None or np.max(np.hypot(*(xy - v[0]).T), initial=0.0) > VERLET_SKIN_M / 2:
+            i, j, _ = neighbour_pairs(xy, reach + VERLET_SKIN_M)
+            v = self._verlet = (xy.copy(), i, j)
+        _, i, j = v
+        d = np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1])
+        near = d <= reach
+        i, j, d = i[near], j[near], d[near]
         sees_ij, sees_ji = d <= ag.comm_range_m[i], d <= ag.comm_range_m[j]
         keep = sees_ij | sees_ji
         self._sees = (sees_ij[keep], sees_ji[keep])
@@ -112,7 +130,7 @@ class FormationController:
         if i.size:
             sees_ij, sees_ji = self._sees
             pd = agent_pairs_distance(q, ag.length_m, ag.width_m, i, j, self._numba)
-            _, dbeta = repulsion(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
+            dbeta = _repulsion_slope(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
             # [29]: beta_ij enters phi once; each agent descends it w.r.t. its own pose
             accumulate_pairs(
                 i, j, sees_ij, sees_ji, pd.dist, dbeta, pd.grad_i, pd.grad_j, grad, clearance,
@@ -151,7 +169,7 @@ class FormationController:
                 )
             if not ai.size:
                 continue
-            _, dtheta = repulsion(
+            dtheta = _repulsion_slope(
                 od.dist, p.k_obstacle, p.a_obstacle, p.b_obstacle, p.smooth_order
             )  # [32]
             np.add.at(grad, ai, dtheta[:, None] * od.grad_i)
@@ -273,6 +291,16 @@ class FormationController:
         d_ref[:, 2] = wrap_angle(d_ref[:, 2])
         dq = d_ref - (1.0 - np.exp(-gain * h)) * err
         return cmd.rho[:, None] * dq + h * cmd.repulse
+
+
+def _repulsion_slope(d, k, a, b, p):
+    """d(beta)/dd of [29] (or [32]), evaluated only where it is not zero: beta vanishes, with
+    its slope, at gaps of sqrt(b) and more (most pairs in range)."""
+    out = np.zeros(len(d))
+    near = d < np.sqrt(b)
+    if near.any():
+        _, out[near] = repulsion(d[near], k, a, b, p)
+    return out
 
 
 __all__ = ["AGENT", "TRACKING", "Command", "FormationController"]
