@@ -59,6 +59,11 @@ def _num(v) -> str:
     return "" if not np.isfinite(v) else repr(round(v, 9))
 
 
+def _nums(values) -> list[str]:
+    """_num over an array (the same strings, a list at a time)."""
+    return [repr(round(v, 9)) if v - v == 0 else "" for v in np.asarray(values, float).tolist()]
+
+
 class Recorder:
     """Writes one row per agent (and per obstacle) per recorded step, flushed every step."""
 
@@ -91,39 +96,24 @@ class Recorder:
         go; default the ids given at construction), and one per obstacle."""
         tt = _num(t)
         ids = self.agent_ids if agent_ids is None else list(agent_ids)
+        n = len(ids)
         # one writerows call per file and step: an interrupt lands between steps, not mid-step
-        rows = []
-        for k, aid in enumerate(ids):
-            rows.append(
-                (
-                    tt,
-                    aid,
-                    _num(q[k, 0]),
-                    _num(q[k, 1]),
-                    _num(q[k, 2]),
-                    _num(length[k]),
-                    _num(width[k]),
-                    _num(q_ref[k, 0]),
-                    _num(q_ref[k, 1]),
-                    _num(q_ref[k, 2]),
-                    _num(q_form[k, 0]),
-                    _num(q_form[k, 1]),
-                    _num(q_form[k, 2]),
-                    mode[k],
-                    _num(agent_gap[k]),
-                    _num(obstacle_gap[k]),
-                )
+        cols = [_nums(c) for c in (q[:, 0], q[:, 1], q[:, 2], length, width)]
+        cols += [_nums(c) for c in (q_ref[:, 0], q_ref[:, 1], q_ref[:, 2])]
+        cols += [_nums(c) for c in (q_form[:, 0], q_form[:, 1], q_form[:, 2])]
+        rows = zip([tt] * n, ids, *cols, list(mode), _nums(agent_gap), _nums(obstacle_gap))
+        r, c = obstacles.rects, obstacles.circles
+        obs = list(
+            zip(
+                [tt] * len(r), obstacles.rect_ids, ["rect"] * len(r),
+                *(_nums(r[:, k]) for k in range(5)), [""] * len(r), obstacles.rect_sources,
             )
-        obs = [
-            (tt, oid, "rect", _num(r[0]), _num(r[1]), _num(r[2]), _num(r[3]), _num(r[4]), "", src)
-            for r, oid, src in zip(obstacles.rects, obstacles.rect_ids, obstacles.rect_sources)
-        ]
-        obs += [
-            (tt, oid, "circle", _num(c[0]), _num(c[1]), "", "", "", _num(c[2]), src)
-            for c, oid, src in zip(
-                obstacles.circles, obstacles.circle_ids, obstacles.circle_sources
-            )
-        ]
+        )  # fmt: skip
+        blank = [""] * len(c)
+        obs += zip(
+            [tt] * len(c), obstacles.circle_ids, ["circle"] * len(c), _nums(c[:, 0]),
+            _nums(c[:, 1]), blank, blank, blank, _nums(c[:, 2]), obstacles.circle_sources,
+        )  # fmt: skip
         self._traj.writerows(rows)
         self._obs.writerows(obs)
         self._traj_f.flush()
