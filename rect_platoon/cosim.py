@@ -26,6 +26,14 @@ from .sumo_bridge import (
 )
 
 DEPART_TIMEOUT_S = 60.0  # how long the agents may take to depart before the run gives up
+# collisions are reported and counted (physical overlap only, junctions too), never resolved
+COLLISION_ARGS = (
+    "--collision.action",
+    "warn",
+    "--collision.mingap-factor",
+    "0",
+    "--collision.check-junctions",
+)
 
 
 def sumo_args(scenario: Scenario, out_dir: Path) -> list[str]:
@@ -41,12 +49,7 @@ def sumo_args(scenario: Scenario, out_dir: Path) -> list[str]:
         repr(scenario.step_s),
         "--seed",
         str(scenario.seed),
-        # collisions are reported and counted, never resolved by teleporting
-        "--collision.action",
-        "warn",
-        "--collision.mingap-factor",
-        "0",
-        "--collision.check-junctions",
+        *COLLISION_ARGS,
         "--time-to-teleport",
         "-1",
         "--no-step-log",

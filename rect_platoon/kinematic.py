@@ -53,18 +53,7 @@ def run(scenario: Scenario, out_dir, quiet: bool = True) -> RunResult:
         min_obstacle = min(min_obstacle, float(obstacle_gap.min(initial=np.inf)))
         clock.update(t, q, cmd.q_formation)
         if force or done % scenario.record_every == 0:
-            recorder.record(
-                t,
-                q,
-                agents.length_m,
-                agents.width_m,
-                cmd.q_ref,
-                cmd.q_formation,
-                cmd.mode,
-                agent_gap,
-                obstacle_gap,
-                obstacles,
-            )
+            recorder.record_command(t, q, agents, cmd, obstacles)
 
     try:
         observe(t, q, cmd, force=True)

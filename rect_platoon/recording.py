@@ -119,6 +119,22 @@ class Recorder:
         self._traj_f.flush()
         self._obs_f.flush()
 
+    def record_command(self, t, q, agents, cmd, obstacles, agent_ids=None) -> None:
+        """:meth:`record` of a controller's Command at (t, q): references, modes and gaps."""
+        self.record(
+            t,
+            q,
+            agents.length_m,
+            agents.width_m,
+            cmd.q_ref,
+            cmd.q_formation,
+            cmd.mode,
+            cmd.agent_gap_m,
+            cmd.obstacle_gap_m,
+            obstacles,
+            agent_ids=agent_ids,
+        )
+
     def close(self) -> None:
         self._traj_f.close()
         self._obs_f.close()

@@ -808,19 +808,7 @@ class Platoon:
         self.last_command = cmd
         self.last_q = q
         if self.recorder is not None:
-            self.recorder.record(
-                t,
-                q,
-                agents.length_m,
-                agents.width_m,
-                cmd.q_ref,
-                cmd.q_formation,
-                cmd.mode,
-                agent_gap,
-                obstacle_gap,
-                obstacles,
-                agent_ids=self.ids,
-            )
+            self.recorder.record_command(t, q, agents, cmd, obstacles, agent_ids=self.ids)
 
     def close(self) -> None:
         """Remove the controlled vehicles from SUMO (one simulationStep makes it take effect);

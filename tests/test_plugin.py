@@ -16,6 +16,7 @@ import sumo
 from oracle import min_gaps
 
 from rect_platoon.core.formations import Formation
+from rect_platoon.cosim import COLLISION_ARGS
 from rect_platoon.recording import Recorder
 from rect_platoon.sumo_bridge import (
     Platoon,
@@ -28,15 +29,7 @@ from rect_platoon.sumo_bridge import (
 ROOT = Path(__file__).resolve().parents[1]
 STREET = ROOT / "sumo_nets" / "street"
 OPEN = ROOT / "sumo_nets" / "open_area" / "open_area.net.xml"
-COLLISIONS = [
-    "--collision.action",
-    "warn",
-    "--collision.mingap-factor",
-    "0",
-    "--collision.check-junctions",
-    "--no-step-log",
-    "--no-warnings",
-]
+COLLISIONS = [*COLLISION_ARGS, "--no-step-log", "--no-warnings"]
 
 
 def _start(api, args, label):

@@ -20,19 +20,11 @@ import pytest
 import sumolib
 from shapely.geometry import Point, Polygon
 
+from rect_platoon.cosim import COLLISION_ARGS
 from rect_platoon.sumo_bridge import front_to_centre
 
 NETS = Path(__file__).resolve().parents[1] / "sumo_nets"
-SCENARIO_OPTS = [
-    "--step-length",
-    "0.1",
-    "--collision.action",
-    "warn",
-    "--collision.mingap-factor",
-    "0",
-    "--collision.check-junctions",
-    "--no-step-log",
-]
+SCENARIO_OPTS = ["--step-length", "0.1", *COLLISION_ARGS, "--no-step-log"]
 # the platoon's documented departure (sumo_nets/README.md): 4 cars in a column, fronts 10 m
 # apart, leader first
 PLATOON_DEPART = {"street": ("2", [40, 30, 20, 10]), "town": ("1", [40, 30, 20, 10])}
