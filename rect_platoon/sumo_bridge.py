@@ -23,6 +23,7 @@ import shapely
 from .core.controller import FormationController
 from .core.formations import PathFormation, Subset
 from .core.model import Agents, ControlParams, Obstacles
+from .core.neighbours import obstacle_candidates
 from .metrics import FormationClock, formation_errors
 from .recording import Recorder
 
@@ -722,8 +723,8 @@ class Platoon:
         rects_a = np.asarray(rects, dtype=float).reshape(-1, 5)
         circles_a = np.asarray(circles, dtype=float).reshape(-1, 3)
         reach = self.controller.agents.sensing_range_m
-        keep_r = _near(q, reach, rects_a[:, :2], np.hypot(rects_a[:, 3], rects_a[:, 4]) / 2)
-        keep_c = _near(q, reach, circles_a[:, :2], circles_a[:, 2])
+        keep_r = _near(q, reach, rects_a, True)
+        keep_c = _near(q, reach, circles_a, False)
         pick = lambda seq, keep: [x for x, k in zip(seq, keep) if k]  # noqa: E731
         obstacles = Obstacles(
             rects_a[keep_r],
@@ -857,14 +858,14 @@ class Platoon:
         return out
 
 
-def _near(q, reach, centres, radius) -> np.ndarray:
-    """Which objects (centres (m, 2), bounding radius (m,)) some agent may sense."""
-    if not len(centres):
-        return np.zeros(0, dtype=bool)
-    # an agent senses what is within nu_i of its centre; an object is no nearer than its
-    # centre distance less its bounding radius
-    d = np.hypot(q[:, None, 0] - centres[None, :, 0], q[:, None, 1] - centres[None, :, 1])
-    return np.any(d - radius[None, :] <= reach[:, None], axis=0)
+def _near(q, reach, obstacles, rects: bool) -> np.ndarray:
+    """Which obstacles (rows of rectangles or circles) some agent may sense (a k-d tree
+    search, no agents x obstacles array)."""
+    keep = np.zeros(len(obstacles), dtype=bool)
+    if len(obstacles) and len(q):
+        _, ok = obstacle_candidates(q, reach, obstacles, rects)
+        keep[ok] = True
+    return keep
 
 
 def _finite(v: float):
