@@ -1,4 +1,4 @@
-"""Command line: ``rect-platoon run | plot | animate | report | compare``.
+"""Command line: ``rect-platoon run | plot | animate | report | compare | sweep``.
 
 ``run SCENARIO [--out DIR] [--seed N] [--duration S] [--step S] [--no-plots]`` runs a scenario;
 the others read run folders (or trajectories CSVs). The CLI only parses arguments and calls
@@ -56,6 +56,18 @@ def _parser() -> argparse.ArgumentParser:
     cp = sub.add_parser("compare", help="several runs side by side: metrics and curves")
     cp.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run folders (two or more)")
     cp.add_argument("--out", default="compare", help="output folder (default ./compare)")
+
+    sw = sub.add_parser("sweep", help="run a sweep file's runs; or --summary DIR")
+    sw.add_argument("sweep_file", nargs="?", help="sweep file (TOML)")
+    sw.add_argument("--out", default=None, help="sweep folder (default runs/sweeps/<name>)")
+    sw.add_argument("--summary", metavar="DIR", default=None, help="print a sweep's aggregate")
+    sw.add_argument(
+        "--workers", type=int, default=None, help="local worker processes (default: the cores)"
+    )
+    sw.add_argument("--scheduler", default=None, help="a Dask scheduler's address (tcp://...)")
+    sw.add_argument("--timeout", type=float, default=None, help="per-run timeout, s")
+    sw.add_argument("--retry-failed", action="store_true", help="run failed runs again")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
 
@@ -109,8 +121,57 @@ def _analyse(args) -> int:
     return 0
 
 
+def _sweep(args) -> int:
+    """sweep SWEEP.toml [--out DIR] ... runs a sweep; sweep --summary DIR prints its aggregate."""
+    import os
+
+    from .sweep import SweepError, format_summary, load_sweep, run_sweep
+
+    if args.summary is not None:
+        try:
+            print(format_summary(args.summary))
+        except (OSError, ValueError, KeyError) as e:
+            return _fail(f"{args.summary}: not a sweep folder with a results table ({e})")
+        return 0
+    if args.sweep_file is None:
+        return _fail("sweep: expected a sweep file (or --summary DIR)")
+    workers = args.workers if args.workers is not None else os.cpu_count() or 1
+    if workers < 1:
+        return _fail(f"--workers: expected a positive integer, got {workers}")
+    if args.timeout is not None and not args.timeout > 0:
+        return _fail(f"--timeout: expected a positive number of seconds, got {args.timeout}")
+    try:
+        sweep = load_sweep(args.sweep_file)
+    except SweepError as e:
+        return _fail(str(e))
+    out = Path(args.out) if args.out else Path("runs") / "sweeps" / sweep.name
+    try:
+        result = run_sweep(
+            sweep,
+            out,
+            workers=workers,
+            scheduler=args.scheduler,
+            timeout_s=args.timeout,
+            retry_failed=args.retry_failed,
+            quiet=args.quiet,
+        )
+    except KeyboardInterrupt:
+        print(f"rect-platoon: interrupted; finished runs are in {out}", file=sys.stderr)
+        return 130
+    except OSError as e:
+        return _fail(f"{e.filename or out}: {e.strerror}")
+    t = result.table
+    print(
+        f"{len(t)} runs ({result.ran} run now, {result.skipped} already complete), "
+        f"{int((t.status != 'ok').sum())} failed; wrote {out}/results.csv, results.parquet"
+    )
+    return 0
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    if args.command == "sweep":
+        return _sweep(args)
     if args.command != "run":
         return _analyse(args)
     try:

@@ -23,19 +23,28 @@ class Progress:
         self.stream = sys.stderr if stream is None else stream
         self.on = not quiet and self.stream.isatty()
         self.last = -1
+        self.note = ""
 
-    def show(self, value: float) -> None:
+    def show(self, value: float, note: str = "") -> None:
+        """Redraw at ``value``; ``note`` (a sweep's failures and least gap) follows the count
+        and forces a redraw when it changes."""
         if not self.on:
             return
         frac = min(max(value / self.total, 0.0), 1.0) if self.total > 0 else 1.0
         pct = int(100 * frac)
-        if pct == self.last:
+        if pct == self.last and note == self.note:
             return
-        self.last = pct
+        self.last, self.note = pct, note
         filled = int(BAR_WIDTH * frac)
         bar = "#" * filled + "." * (BAR_WIDTH - filled)
         head = f"{self.label} " if self.label else ""
-        self.stream.write(f"\r{head}[{bar}] {pct:3d} %  {value:.2f} / {self.total:.2f} {self.unit}")
+        count = (
+            f"{value:.0f} / {self.total:.0f}"
+            if self.unit == "runs"
+            else f"{value:.2f} / {self.total:.2f}"
+        )
+        tail = f"  {note}\x1b[K" if note else ""  # erase what a longer note left
+        self.stream.write(f"\r{head}[{bar}] {pct:3d} %  {count} {self.unit}{tail}")
         self.stream.flush()
 
     def done(self) -> None:
