@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import os
@@ -318,9 +319,16 @@ def test_a_hung_or_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path, capsy
     assert f"runs {len(s.runs)}, failed 1" in text_out and "SumoError" in text_out
 
 
-def test_summary_figures(tmp_path):
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_summary_figures_and_progress_bar(tmp_path):
     s = load_sweep(write(tmp_path, SMALL))
-    res = run_sweep(s, tmp_path / "o", workers=2, quiet=True)
+    bar = _Terminal()
+    res = run_sweep(s, tmp_path / "o", workers=2, stream=bar)
+    assert f"{len(s.runs)} / {len(s.runs)} runs  failed 0  min gap " in bar.getvalue()
     text = format_summary(tmp_path / "o")
     assert text.startswith(f"runs {len(s.runs)}, failed 0, runs with an overlap (shapely) 0")
     assert "formation time: p50" in text
