@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import tempfile
 import time
 
@@ -26,14 +27,17 @@ def main():
     s = load_sweep(a.sweep)
     sample = dataclasses.replace(s, runs=s.runs[:: a.every])
     for w in a.workers:
+        load = os.getloadavg()[0]
         with tempfile.TemporaryDirectory() as d:
             t0 = time.perf_counter()
             res = run_sweep(sample, d, workers=w, quiet=True)
             wall = time.perf_counter() - t0
         n = len(res.table)
+        busy = res.table.task_wall_time_s.sum() / wall  # how many runs were going on average
         print(
             f"workers {w}: {n} runs in {wall:.1f} s = {60 * n / wall:.1f} runs/min "
-            f"(failed {int((res.table.status != 'ok').sum())})",
+            f"(failed {int((res.table.status != 'ok').sum())}; runs in flight {busy:.2f}; "
+            f"load average before {load:.2f}, after {os.getloadavg()[0]:.2f})",
             flush=True,
         )
 

@@ -347,3 +347,13 @@ def test_the_stress_sweep_file_expands_as_documented():
     assert min(steps) == 0.01 and max(steps) == 0.5
     assert {r.group for r in s.runs} == {"circle", "lattice", "multicircle", "line", "street"}
     assert all("layout_error" not in r.overrides for r in s.runs)
+
+
+def test_a_run_whose_process_dies_is_recorded_as_crashed(tmp_path, monkeypatch):
+    from rect_platoon.sweep import run_one
+
+    s = load_sweep(write(tmp_path, SMALL))
+    monkeypatch.setattr(sys, "executable", "/bin/false")  # a process that dies at once
+    row = run_one(s.runs[0].to_dict(), str(tmp_path / "r"), 30.0)
+    assert row["status"] == "crashed" and row["error"].startswith("exit code 1")
+    assert json.loads((tmp_path / "r" / "row.json").read_text())["status"] == "crashed"
