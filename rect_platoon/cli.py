@@ -155,6 +155,8 @@ def _sweep(args) -> int:
             retry_failed=args.retry_failed,
             quiet=args.quiet,
         )
+    except SweepError as e:
+        return _fail(str(e))
     except KeyboardInterrupt:
         print(f"rect-platoon: interrupted; finished runs are in {out}", file=sys.stderr)
         return 130

@@ -29,10 +29,11 @@ from pathlib import Path
 import pandas as pd
 
 from ..progress import Progress
-from .spec import Sweep
+from .spec import Sweep, SweepError
 from .table import ResultsTable, read_row
 from .task import ROW, RUN, failed_row, write_json
 
+DASK_CONNECT_TIMEOUT_S = 20
 _live: set[subprocess.Popen] = set()
 _live_lock = threading.Lock()
 _stopping = threading.Event()
@@ -205,7 +206,11 @@ def _dask(tasks, scheduler: str, table: ResultsTable, bar: _Bar) -> int:
     from distributed import Client, as_completed
 
     ran = 0
-    with Client(scheduler) as client:
+    try:
+        client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError) as e:
+        raise SweepError(f"--scheduler {scheduler}: cannot connect: {e}") from None
+    with client:
         futures = [
             client.submit(run_one, *t, key=f"rect-platoon-run-{t[0]['run_id']}", pure=False)
             for t in tasks
