@@ -54,13 +54,15 @@ def run_one(run: dict, run_dir: str, timeout_s: float) -> dict | None:
     t0 = time.perf_counter()
     status = None
     with open(d / "task.log", "w") as log:
-        p = subprocess.Popen(
-            [sys.executable, "-m", "rect_platoon.sweep.worker", str(d)],
-            stdout=log,
-            stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL,
-        )
-        with _live_lock:
+        with _live_lock:  # a sweep being stopped starts nothing more
+            if _stopping.is_set():
+                return None
+            p = subprocess.Popen(
+                [sys.executable, "-m", "rect_platoon.sweep.worker", str(d)],
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+            )
             _live.add(p)
         try:
             rc = p.wait(timeout=timeout_s)
@@ -141,11 +143,12 @@ def run_sweep(
     retry_failed: bool = False,
     quiet: bool = False,
     stream=None,
-    limit: int | None = None,
 ) -> SweepResult:
     """Run every run of ``sweep`` not yet complete in ``out_dir``; write the results table.
 
-    ``limit`` runs at most that many of the pending runs (then stops, as if killed)."""
+    ``workers`` local processes at a time, or Dask tasks on the cluster at ``scheduler``;
+    ``timeout_s`` overrides the sweep file's per-run timeout; ``retry_failed`` runs failed
+    runs again. Returns the table and how many runs were run now and found complete."""
     out_dir = Path(out_dir)
     runs_dir = out_dir / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
@@ -161,8 +164,6 @@ def run_sweep(
         else:
             pending.append(r)
     skipped = len(sweep.runs) - len(pending)
-    if limit is not None:
-        pending = pending[:limit]
     tasks = [(r.to_dict(), str(runs_dir / r.run_id), timeout) for r in pending]
     ran = 0
     _stopping.clear()
