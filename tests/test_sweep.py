@@ -250,7 +250,8 @@ def test_row_gaps_match_the_test_oracle(tmp_path):
     assert row["param.obstacle_count"] >= 1
 
 
-def test_killed_sweep_resumes_without_redoing_finished_runs(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT], ids=["SIGKILL", "SIGINT"])
+def test_killed_sweep_resumes_without_redoing_finished_runs(tmp_path, sig):
     text = SMALL.replace("runs = 2", "runs = 3").replace(
         '"scenario.duration_s" = 1.5', '"scenario.duration_s" = 3.0'
     )
@@ -271,8 +272,11 @@ def test_killed_sweep_resumes_without_redoing_finished_runs(tmp_path):
             "--quiet",
         ],
         start_new_session=True,  # its own process group: kill it and its runs together
+        # a shell's background job ignores SIGINT, and a child would inherit that
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     try:
         deadline = time.monotonic() + 90
@@ -281,10 +285,13 @@ def test_killed_sweep_resumes_without_redoing_finished_runs(tmp_path):
             assert time.monotonic() < deadline
             time.sleep(0.05)
     finally:
-        os.killpg(p.pid, signal.SIGKILL)
-        p.wait()
+        os.killpg(p.pid, sig)
+        _, err = p.communicate(timeout=60)
     finished = {q.parent.name: q.stat().st_mtime_ns for q in out.glob("runs/*/row.json")}
     assert 2 <= len(finished) < total
+    if sig == signal.SIGINT:  # a clean stop: the runs in flight killed, the table written
+        assert p.returncode == 130 and "interrupted" in err
+        assert len(pd.read_csv(out / "results.csv")) == len(finished)
     res = run_sweep(load_sweep(f), out, workers=2, quiet=True)
     assert res.skipped == len(finished) and res.ran == total - len(finished)
     assert {

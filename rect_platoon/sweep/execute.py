@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -73,8 +74,8 @@ def run_one(run: dict, run_dir: str, timeout_s: float) -> dict | None:
         finally:
             with _live_lock:
                 _live.discard(p)
-    if _stopping.is_set():
-        return None
+    if _stopping.is_set() or rc in (130, -signal.SIGINT):
+        return None  # interrupted (Ctrl-C reaches the runs too): redone on resume
     row = None if status else _read_json(d / ROW)
     if row is None:
         if status == "timeout":
@@ -175,6 +176,10 @@ def run_sweep(
     except BaseException:
         _stopping.set()
         _kill_live()
+        for r in sweep.runs:  # the folders are the truth: rows finished but not yet collected
+            row = read_row(runs_dir / r.run_id)
+            if row is not None:
+                table.rows[row["run_id"]] = row
         table.write()
         bar.p.done()
         raise
