@@ -331,10 +331,12 @@ class _Terminal(io.StringIO):
         return True
 
 
-def test_summary_figures_and_progress_bar(tmp_path):
+def test_summary_figures_and_progress_bar(tmp_path, monkeypatch):
     s = load_sweep(write(tmp_path, SMALL))
     bar = _Terminal()
-    res = run_sweep(s, tmp_path / "o", workers=2, stream=bar)
+    monkeypatch.chdir(tmp_path)
+    res = run_sweep(s, "o", workers=2, stream=bar)  # a relative folder (street: person flows)
+    assert (res.table.status == "ok").all(), res.table.error.tolist()
     assert f"{len(s.runs)} / {len(s.runs)} runs  failed 0  min gap " in bar.getvalue()
     text = format_summary(tmp_path / "o")
     assert text.startswith(f"runs {len(s.runs)}, failed 0, runs with an overlap (shapely) 0")

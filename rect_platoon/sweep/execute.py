@@ -151,7 +151,7 @@ def run_sweep(
     ``timeout_s`` overrides the sweep file's per-run timeout; ``retry_failed`` runs failed
     runs again. Returns the table and how many runs were run now and found complete."""
     out_dir = Path(out_dir)
-    runs_dir = out_dir / "runs"
+    runs_dir = out_dir.resolve() / "runs"  # a worker's own working folder may differ
     runs_dir.mkdir(parents=True, exist_ok=True)
     timeout = sweep.timeout_s if timeout_s is None else timeout_s
     table = ResultsTable(out_dir)

@@ -489,7 +489,7 @@ def build_run(run: RunSpec, run_dir) -> Scenario:
     raw = copy.deepcopy(load(run.base).raw)
     for key, v in run.overrides.items():
         if key == PERSON_FLOWS:
-            f = Path(run_dir) / "person_flows.rou.xml"
+            f = Path(run_dir).resolve() / "person_flows.rou.xml"  # the base's folder is not ours
             f.parent.mkdir(parents=True, exist_ok=True)
             f.write_text(person_flows_xml(v))
             _set(raw, "sumo.route_files", list(_get(raw, "sumo.route_files", [])) + [str(f)])
