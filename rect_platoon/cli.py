@@ -187,14 +187,10 @@ def main(argv=None) -> int:
         return 2
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     from .runner import run
+    from .sumo_bridge import SumoError  # libsumo itself is imported only when SUMO starts
 
-    if scenario.sumo is not None:
-        from .sumo_bridge import SumoError
-
-        if args.gui:
-            scenario.sumo["api"] = "traci-gui"
-    else:
-        SumoError = ScenarioError  # noqa: N806 - nothing of SUMO to fail
+    if scenario.sumo is not None and args.gui:
+        scenario.sumo["api"] = "traci-gui"
     try:
         result = run(scenario, out, quiet=args.quiet)
     except SumoError as e:

@@ -19,8 +19,8 @@ from .scenario import Scenario
 from .sumo_bridge import (
     Platoon,
     SumoError,
-    front_to_centre,
     path_formation_for,
+    read_poses,
     start,
     write_poses,
 )
@@ -167,14 +167,13 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
                 edges = list(s["route_edges"])
             else:  # the route of the first listed vehicle
                 edges = list(conn.vehicle.getRoute(ids[0]))
-            fx, fy = conn.vehicle.getPosition(ids[0])
             formation = path_formation_for(
                 conn,
                 formation,
                 edges,
                 formation.speed_mps,
                 s["path_lane_index"],
-                leader_xy=_centre(conn, ids[0], fx, fy),
+                leader_xy=tuple(read_poses(conn, ids[:1])[0, :2]),
             )
         recorder = Recorder(out_dir)
         ag = scenario.agents
@@ -234,8 +233,3 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
     if interrupted:
         raise KeyboardInterrupt
     return RunResult(out_dir, summary)
-
-
-def _centre(conn, vid, fx, fy):
-    x, y, _ = front_to_centre(fx, fy, conn.vehicle.getAngle(vid), conn.vehicle.getLength(vid))
-    return float(x), float(y)

@@ -84,19 +84,23 @@ def read_sizes(conn, vehicle_ids) -> tuple[np.ndarray, np.ndarray]:
     return length, width
 
 
-def write_poses(conn, vehicle_ids, q, lengths) -> None:
+def write_poses(conn, vehicle_ids, q, lengths, errors=None) -> list[str]:
     """Place each vehicle's rectangle at q (n, 3) with moveToXY, exactly (keepRoute=2).
 
     The angle is always passed explicitly: left to SUMO it takes the nearest lane's angle.
-    The move shows after the next simulationStep.
+    The move shows after the next simulationStep. ``errors``: exception classes to catch per
+    vehicle (one SUMO no longer has); the IDs that raised them are returned.
     """
-    for vid, (x, y, h), length in zip(vehicle_ids, q, lengths):
-        _move(conn, vid, x, y, h, length)
-
-
-def _move(conn, vid, x, y, h, length):
-    fx, fy, ang = centre_to_front(x, y, h, length)
-    conn.vehicle.moveToXY(vid, "", -1, float(fx), float(fy), angle=float(ang), keepRoute=2)
+    q = np.asarray(q, dtype=float).reshape(-1, 3)
+    fx, fy, ang = centre_to_front(q[:, 0], q[:, 1], q[:, 2], np.asarray(lengths, dtype=float))
+    move = conn.vehicle.moveToXY
+    failed = []
+    for vid, x, y, a in zip(vehicle_ids, fx.tolist(), fy.tolist(), ang.tolist()):
+        try:
+            move(vid, "", -1, x, y, angle=a, keepRoute=2)
+        except errors or ():
+            failed.append(vid)
+    return failed
 
 
 def rectangle_of_polygon(shape_xy) -> tuple[float, float, float, float, float] | None:
@@ -434,7 +438,7 @@ class Platoon:
         self.sumo_collisions: dict[tuple[str, str], dict] = {}
         self.obstacles_seen: dict[tuple[str, str], str] = {}
         self.last_command = None
-        self._add_scenario_polygons()
+        self._add_scenario_polygons(self.static)
 
     # ----- set-up -------------------------------------------------------------------------
     def _check_known(self, ids):
@@ -444,15 +448,13 @@ class Platoon:
         if unknown:
             raise SumoError(f"vehicles: unknown vehicle ID {unknown[0]!r} (not in the simulation)")
 
-    def _add_scenario_polygons(self):
+    def _add_scenario_polygons(self, obstacles: Obstacles) -> None:
         """Scenario obstacles appear in SUMO as polygons, so that sumo-gui draws them."""
         from .core.geometry import vertices
 
-        s = self.static
-        for (x, y, h, L, W), oid in zip(s.rects, s.rect_ids):
-            shape = [tuple(map(float, p)) for p in vertices(x, y, h, L, W)]
-            self._add_polygon(oid, shape)
-        for (x, y, r), oid in zip(s.circles, s.circle_ids):
+        for (x, y, h, L, W), oid in zip(obstacles.rects, obstacles.rect_ids):
+            self._add_polygon(oid, [tuple(map(float, p)) for p in vertices(x, y, h, L, W)])
+        for (x, y, r), oid in zip(obstacles.circles, obstacles.circle_ids):
             ang = np.linspace(0, 2 * np.pi, 24, endpoint=False)
             shape = [(float(x + r * np.cos(a)), float(y + r * np.sin(a))) for a in ang]
             self._add_polygon(oid, shape)
@@ -488,15 +490,8 @@ class Platoon:
         self.substeps += substeps
         self.steps += 1
         self._observe(t, q, first, obstacles)
-        failed = []
-        fx, fy, ang = centre_to_front(cmd_q[:, 0], cmd_q[:, 1], cmd_q[:, 2], self.length_m)
-        move = conn.vehicle.moveToXY
-        for vid, x, y, a in zip(self.ids, fx.tolist(), fy.tolist(), ang.tolist()):
-            try:
-                move(vid, "", -1, x, y, angle=a, keepRoute=2)
-            except self.errors:
-                failed.append(vid)
-        self._last_q = (list(self.ids), cmd_q)  # where each was sent, for _put_back
+        failed = write_poses(conn, self.ids, cmd_q, self.length_m, self.errors)
+        self._last_q = (list(self.ids), cmd_q)  # where each was sent, for the put-back
         for vid in failed:
             self._drop(vid, t, "removed from the simulation")
 
@@ -608,21 +603,15 @@ class Platoon:
         if results is None and present.issuperset(self.ids):  # the usual case, at C speed
             front = list(map(get_position, self.ids))
             angle = list(map(get_angle, self.ids))
-        elif results is None:  # two calls a vehicle
-            for k, vid in enumerate(self.ids):
-                if vid in present:
-                    front[k], angle[k] = get_position(vid), get_angle(vid)
-                else:
-                    missing.append(k)
         else:
+            results = results or {}
             for k, vid in enumerate(self.ids):
-                r = results.get(vid) if vid in present else None
-                if r is not None:
-                    front[k], angle[k] = r[_POSITION], r[_ANGLE]
-                elif vid in present:
-                    front[k], angle[k] = get_position(vid), get_angle(vid)
-                else:
+                if vid not in present:
                     missing.append(k)
+                elif vid in results:
+                    front[k], angle[k] = results[vid][_POSITION], results[vid][_ANGLE]
+                else:
+                    front[k], angle[k] = get_position(vid), get_angle(vid)
         for k in missing:
             vid = self.ids[k]
             try:
@@ -708,9 +697,9 @@ class Platoon:
                 rect_v.append((0.0, 0.0))
                 rect_ids.append(pid)
                 rect_src.append("polygon")
-        s = self.static.advanced(t) if self.static.speeds_mps.any() else self.static
+        s = self.static.advanced(t)  # itself when nothing moves
         if s is not self.static:
-            self._add_scenario_polygons_at(s)
+            self._add_scenario_polygons(s)
         rects += [tuple(r) for r in s.rects]
         rect_v += [tuple(v) for v in s.rect_velocity]
         rect_ids += list(s.rect_ids)
@@ -739,12 +728,6 @@ class Platoon:
         for key in obstacles.rect_keys + obstacles.circle_keys:
             self.obstacles_seen.setdefault(key, key[0])
         return obstacles
-
-    def _add_scenario_polygons_at(self, s: Obstacles):
-        from .core.geometry import vertices
-
-        for (x, y, h, L, W), oid in zip(s.rects, s.rect_ids):
-            self._add_polygon(oid, [tuple(map(float, p)) for p in vertices(x, y, h, L, W)])
 
     def _read_polygons(self) -> dict:
         """SUMO's polygons as rectangles, read once each (polygons do not move)."""

@@ -76,12 +76,12 @@ class FormationController:
         self.formation = formation
         self.avoidance = Avoidance(agents.n, params, agents.length_m, agents.width_m)
         self._numba = params.kernel != "numpy"
-        self._sees = (np.zeros(0, bool), np.zeros(0, bool))
         self._verlet = None  # (positions at the search, i, j) of the candidate pairs
 
-    def agent_pairs(self, q) -> tuple[np.ndarray, np.ndarray]:
+    def agent_pairs(self, q):
         """The pairs (i < j, in lexicographic order) where one sees the other: centres within
-        R_i or R_j. Found with a k-d tree (about N log N), never over all N^2 pairs.
+        R_i or R_j, with whether i sees j and j sees i. Found with a k-d tree (about
+        N log N), never over all N^2 pairs.
 
         A Verlet list: the tree search runs with a margin (``VERLET_SKIN_M``) and is reused
         until some agent has moved half the margin since, so no pair can have come into range
@@ -101,8 +101,7 @@ class FormationController:
         i, j, d = i[near], j[near], d[near]
         sees_ij, sees_ji = d <= ag.comm_range_m[i], d <= ag.comm_range_m[j]
         keep = sees_ij | sees_ji
-        self._sees = (sees_ij[keep], sees_ji[keep])
-        return i[keep], j[keep]
+        return i[keep], j[keep], sees_ij[keep], sees_ji[keep]
 
     def with_agents(self, agents: Agents, formation, old_of_new) -> "FormationController":
         """The controller for a changed set of agents (a co-simulation's vehicles come and go).
@@ -126,9 +125,8 @@ class FormationController:
         agent_gap, obstacle_gap = np.full(n, np.inf), np.full(n, np.inf)
 
         close_pairs: list[tuple[int, int]] = []
-        i, j = self.agent_pairs(q)
+        i, j, sees_ij, sees_ji = self.agent_pairs(q)
         if i.size:
-            sees_ij, sees_ji = self._sees
             pd = agent_pairs_distance(q, ag.length_m, ag.width_m, i, j, self._numba)
             dbeta = _repulsion_slope(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
             # [29]: beta_ij enters phi once; each agent descends it w.r.t. its own pose
