@@ -2,8 +2,9 @@
 
 The paper runs (tests/test_paper_scenarios.py) use the paper's initial poses at 0.05 s and
 0.5 s. Here each run draws its own: 2-15 agents at random poses and headings (0.5 m apart),
-and for the line 1-5 random rectangles and circles in its path, at outer steps of 0.01 s,
-0.1 s and 0.25 s. shapely (tests/oracle.py) checks every recorded step of the written CSVs.
+and for the line 1-5 random rectangles and circles in the band ahead of it, at outer steps
+of 0.01 s, 0.1 s and 0.25 s. shapely (tests/oracle.py) checks every recorded step of the
+written CSVs.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def test_random_layout_never_overlaps(name, step_s, seed, tmp_path):
     obstacles = []
     if "obstacles" in g:
         x0, x1 = g["obstacles"]
-        obstacles = random_obstacles(
+        obstacles = random_obstacles(  # in the band ahead of the line
             rng, (1, 5), (x0, x1, -45, 20), circle_radius_m=(0.5, 3.5), min_gap_m=3.0
         )
     raw["obstacles"] = obstacles
