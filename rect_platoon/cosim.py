@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from .kinematic import RunResult
-from .progress import Progress
+from .progress import Progress, stop_at_step_end
 from .recording import Recorder, write_summary
 from .scenario import Scenario
 from .sumo_bridge import (
@@ -194,11 +194,14 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
             log=log,
         )
         steps = math.ceil(scenario.duration_s / scenario.step_s - 1e-9)
-        for k in range(steps + 1):
-            platoon.step()  # reads, records and controls at the time SUMO is at now
-            progress.show(platoon.t)
-            if k < steps:
-                conn.simulationStep()
+        with stop_at_step_end() as stop:
+            for k in range(steps + 1):
+                platoon.step()  # reads, records and controls at the time SUMO is at now
+                progress.show(platoon.t)
+                if stop.requested:
+                    raise KeyboardInterrupt
+                if k < steps:
+                    conn.simulationStep()
     except KeyboardInterrupt:
         interrupted = True
     finally:

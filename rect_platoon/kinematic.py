@@ -11,7 +11,7 @@ import numpy as np
 
 from .core.controller import FormationController
 from .metrics import FormationClock, formation_errors
-from .progress import Progress
+from .progress import Progress, stop_at_step_end
 from .recording import Recorder
 from .scenario import Scenario
 
@@ -28,8 +28,14 @@ def run(scenario: Scenario, out_dir, quiet: bool = True) -> RunResult:
     """Run a scenario headless; trajectories and obstacles are written as the run goes.
 
     An interrupt (Ctrl-C) stops the run cleanly: what was recorded stays, summary.json says
-    ``"interrupted": true``, and the KeyboardInterrupt is raised again for the caller.
+    ``"interrupted": true``, and the KeyboardInterrupt is raised again for the caller. The
+    first Ctrl-C stops it after the step it is in (a second one at once).
     """
+    with stop_at_step_end() as stop:
+        return _run(scenario, out_dir, quiet, stop)
+
+
+def _run(scenario: Scenario, out_dir, quiet: bool, stop) -> RunResult:
     out_dir = Path(out_dir)
     agents, obstacles = scenario.agents, scenario.obstacles
     controller = FormationController(scenario.params, agents, scenario.formation)
@@ -67,6 +73,8 @@ def run(scenario: Scenario, out_dir, quiet: bool = True) -> RunResult:
             cmd = controller.command(t, q, obstacles)
             observe(t, q, cmd, force=done == steps)
             progress.show(t)
+            if stop.requested:
+                raise KeyboardInterrupt
     except KeyboardInterrupt:
         interrupted = True
     finally:

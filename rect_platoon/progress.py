@@ -6,7 +6,10 @@ nothing; redrawing happens at most once per percent.
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
+from contextlib import contextmanager
 
 BAR_WIDTH = 30
 
@@ -51,3 +54,40 @@ class Progress:
         if self.on and self.last >= 0:
             self.stream.write("\n")
             self.stream.flush()
+
+
+class StopRequest:
+    """Set by the first Ctrl-C inside :func:`stop_at_step_end`."""
+
+    requested = False
+
+
+@contextmanager
+def stop_at_step_end():
+    """Ctrl-C during a long run stops it between two steps, not inside one.
+
+    The first SIGINT only sets ``requested``; the run checks it after each whole step and stops
+    there (raising KeyboardInterrupt itself), so what it recorded ends on a whole step. A
+    KeyboardInterrupt raised asynchronously can also land where Python swallows it (a
+    finaliser: "Exception ignored in"), and the run would then go on to the end. A second
+    Ctrl-C interrupts at once. Installed only in the main thread and only over Python's default
+    handler: a caller's own SIGINT handling is left alone.
+    """
+    stop = StopRequest()
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        yield stop
+        return
+
+    def handler(signum, frame):
+        if stop.requested:
+            raise KeyboardInterrupt
+        stop.requested = True
+
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield stop
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)

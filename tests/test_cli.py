@@ -120,3 +120,18 @@ def test_interrupt_keeps_what_was_recorded(tmp_path):
     assert s["interrupted"] and 0 < s["end_time_s"] < 400
     tr = pd.read_csv(csv)
     assert len(tr) >= 15 and len(tr) % 15 == 0  # whole steps only
+
+
+def test_first_ctrl_c_asks_for_a_stop_and_the_second_interrupts():
+    import os
+
+    from rect_platoon.progress import stop_at_step_end
+
+    with stop_at_step_end() as stop:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.01)  # the handler runs on the main thread's next bytecode
+        assert stop.requested  # and nothing was raised
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1.0)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
