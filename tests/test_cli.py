@@ -105,6 +105,9 @@ def test_interrupt_keeps_what_was_recorded(tmp_path):
             "400",
         ],
         cwd=ROOT,
+        # a shell's background job (a CI run started with &) ignores SIGINT, and the run
+        # would inherit that: Python then installs no KeyboardInterrupt at all
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -127,11 +130,16 @@ def test_first_ctrl_c_asks_for_a_stop_and_the_second_interrupts():
 
     from rect_platoon.progress import stop_at_step_end
 
-    with stop_at_step_end() as stop:
-        os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(0.01)  # the handler runs on the main thread's next bytecode
-        assert stop.requested  # and nothing was raised
-        with pytest.raises(KeyboardInterrupt):
+    # as in an interactive session (a background job, CI started with &, ignores SIGINT)
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with stop_at_step_end() as stop:
             os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(1.0)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+            time.sleep(0.01)  # the handler runs on the main thread's next bytecode
+            assert stop.requested  # and nothing was raised
+            with pytest.raises(KeyboardInterrupt):
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(1.0)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, before)
