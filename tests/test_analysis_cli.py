@@ -8,28 +8,16 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import pandas as pd
 import pytest
+from cli_helper import LINE, ROOT, cli
 
 from rect_platoon.cli import main
 from rect_platoon.kinematic import run as kinematic_run
 from rect_platoon.scenario import load
 
-ROOT = Path(__file__).resolve().parents[1]
-LINE = ROOT / "scenarios" / "paper_line_obstacles.toml"
 SCHEMA = " (schema: rect_platoon.recording)"
-
-
-def cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "rect_platoon", *map(str, args)],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        check=False,
-    )
 
 
 @pytest.fixture(scope="module")

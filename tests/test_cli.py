@@ -7,26 +7,12 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pandas as pd
 import pytest
+from cli_helper import LINE, ROOT, cli
 
 from rect_platoon.recording import OBSTACLE_COLUMNS, TRAJECTORY_COLUMNS
-
-ROOT = Path(__file__).resolve().parents[1]
-LINE = ROOT / "scenarios" / "paper_line_obstacles.toml"
-
-
-def cli(*args, **kw):
-    return subprocess.run(
-        [sys.executable, "-m", "rect_platoon", *map(str, args)],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        check=False,
-        **kw,
-    )
 
 
 def test_run_writes_the_schema(tmp_path):

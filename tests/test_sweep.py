@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import math
@@ -198,7 +199,7 @@ def test_a_layout_that_cannot_fit_is_an_error_and_a_failed_run(tmp_path):
     s = load_sweep(write(tmp_path, text))
     circle = [r for r in s.runs if r.group == "circle"][:1]
     res = run_sweep(
-        s.__class__(s.path, s.name, s.seed, 60.0, tuple(circle)),
+        dataclasses.replace(s, timeout_s=60.0, runs=tuple(circle)),
         tmp_path / "o",
         workers=1,
         quiet=True,
@@ -238,7 +239,7 @@ def test_row_gaps_match_the_test_oracle(tmp_path):
     s = load_sweep(write(tmp_path, SMALL))
     line = [r for r in s.runs if r.group == "line"]
     res = run_sweep(
-        s.__class__(s.path, s.name, s.seed, 60.0, tuple(line)),
+        dataclasses.replace(s, timeout_s=60.0, runs=tuple(line)),
         tmp_path / "o",
         workers=1,
         quiet=True,

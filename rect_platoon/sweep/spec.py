@@ -373,12 +373,18 @@ def _expand_group(path, where, name, g, shared, seed, start) -> list[RunSpec]:
 _SECTIONS_OK = ("scenario", "agents", "formation", "controller", "sumo")
 
 
+def _layout_table(path, where, t, keys):
+    """A layout table: only ``keys``, and an ``area_m`` to draw in."""
+    t = _table(path, where, t, keys)
+    if "area_m" not in t:
+        raise SweepError(f"{path}: {where}.area_m: missing")
+    return t
+
+
 def _agents_layout(path, where, t):
     if t is None:
         return None
-    t = _table(path, where, t, _AGENTS_LAYOUT_KEYS)
-    if "area_m" not in t:
-        raise SweepError(f"{path}: {where}.area_m: missing")
+    t = _layout_table(path, where, t, _AGENTS_LAYOUT_KEYS)
     return {
         "area_m": _area(path, f"{where}.area_m", t["area_m"]),
         "min_gap_m": float(_number(path, f"{where}.min_gap_m", t.get("min_gap_m", 0.5))),
@@ -392,9 +398,7 @@ def _agents_layout(path, where, t):
 def _obstacle_layout(path, where, t):
     if t is None:
         return None
-    t = _table(path, where, t, _OBSTACLE_LAYOUT_KEYS)
-    if "area_m" not in t:
-        raise SweepError(f"{path}: {where}.area_m: missing")
+    t = _layout_table(path, where, t, _OBSTACLE_LAYOUT_KEYS)
     share = _number(path, f"{where}.circle_share", t.get("circle_share", 0.5))
     if not 0 <= share <= 1:
         raise SweepError(f"{path}: {where}.circle_share: expected a number from 0 to 1")
