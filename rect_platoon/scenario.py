@@ -6,6 +6,8 @@ Every parameter of FORMULAS.md is settable; an unknown key, a wrong type or a ba
 ``[scenario]`` name, duration_s, step_s, seed, record_every (steps between recorded rows).
 ``[agents]`` count, length_m, width_m, comm_range_m, sensing_range_m, max_speed_mps,
 max_turn_rate_radps (each one number, or a list with one per agent: a mixed fleet),
+model ("holonomic", the paper's, or "bicycle", a car) with the bicycle's wheelbase_m,
+max_steer_rad, max_accel_mps2, max_decel_mps2 (numbers or lists) and reverse (true/false),
 initial ("paper", "circle" or "explicit"), initial_radius_m (circle),
 poses (explicit: one [x_m, y_m, heading_rad] per agent).
 ``[formation]`` kind and the fields of :class:`rect_platoon.core.formations.Formation`
@@ -80,6 +82,12 @@ _AGENT_KEYS = {
     "sensing_range_m": PER_AGENT,
     "max_speed_mps": PER_AGENT,
     "max_turn_rate_radps": PER_AGENT,
+    "model": str,
+    "wheelbase_m": PER_AGENT,
+    "max_steer_rad": PER_AGENT,
+    "max_accel_mps2": PER_AGENT,
+    "max_decel_mps2": PER_AGENT,
+    "reverse": bool,
     "initial": str,
     "initial_radius_m": float,
     "poses": list,
@@ -286,6 +294,10 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
         "sensing_range_m",
         "max_speed_mps",
         "max_turn_rate_radps",
+        "wheelbase_m",
+        "max_steer_rad",
+        "max_accel_mps2",
+        "max_decel_mps2",
         "initial_radius_m",
     ):
         if key in ag:
@@ -304,6 +316,12 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
             sensing_range_m=ag.get("sensing_range_m", 10.0),
             max_speed_mps=ag.get("max_speed_mps", np.inf),
             max_turn_rate_radps=ag.get("max_turn_rate_radps", np.inf),
+            model=ag.get("model", "holonomic"),
+            wheelbase_m=ag.get("wheelbase_m", np.nan),
+            max_steer_rad=ag.get("max_steer_rad", np.radians(35.0)),
+            max_accel_mps2=ag.get("max_accel_mps2", np.inf),
+            max_decel_mps2=ag.get("max_decel_mps2", np.inf),
+            reverse=ag.get("reverse", True),
         )
         agents.check_ranges(params)
     except ValueError as e:

@@ -186,3 +186,47 @@ def run_metrics(run: Run) -> dict:
         "escaping_agent_s": float(modes["escaping"].sum()),
         "yielding_agent_s": float(modes["yielding"].sum()),
     }
+
+
+def car_motion(run: Run, wheelbase_m, min_speed_mps: float = 0.5) -> dict:
+    """How car-like the recorded motion is, measured at the rear axle (the point of the
+    bicycle model that cannot slip; its axles sit wheelbase_m apart about the centre).
+
+    Between consecutive records the rear axle's displacement d is compared with the headings
+    the agent had over that interval. With no slip, d points along (or, reversing, against)
+    one of them (the mean value theorem), so **slip** is how far d's direction lies outside
+    the interval between the two recorded headings (0 for any no-slip motion whose heading
+    turns one way within the interval). **Curvature** is 2 sin(|dphi| / 2) / |d|, a lower
+    bound of the largest curvature on the way (Schur's comparison theorem), exact on an arc.
+    Intervals where the rear axle moved slower than min_speed_mps are left out of slip and
+    curvature. **Turn on the spot**: the heading changed by more than 0.05 rad while the rear
+    axle moved less than 1 cm. Returns numpy arrays of the moving intervals and counts.
+    """
+    wheelbase = np.broadcast_to(np.asarray(wheelbase_m, dtype=float), (run.n_agents,))
+    q = run.q
+    e = np.stack([np.cos(q[..., 2]), np.sin(q[..., 2])], axis=-1)
+    rear = q[..., :2] - 0.5 * wheelbase[None, :, None] * e
+    dt = np.diff(run.time_s)[:, None]
+    d = np.diff(rear, axis=0)
+    dist = np.hypot(d[..., 0], d[..., 1])
+    dphi = wrap_angle(np.diff(q[..., 2], axis=0))
+    both = run.present[1:] & run.present[:-1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        speed = dist / dt
+        along = np.arctan2(d[..., 1], d[..., 0])
+        off0 = wrap_angle(along - q[:-1, :, 2])
+        backwards = np.abs(off0) > np.pi / 2
+        off0 = np.where(backwards, wrap_angle(off0 + np.pi), off0)
+        # the interval of headings visited, relative to the first: [min(0, dphi), max(0, dphi)]
+        lo, hi = np.minimum(0.0, dphi), np.maximum(0.0, dphi)
+        slip = np.maximum(0.0, np.maximum(lo - off0, off0 - hi))
+        curvature = 2 * np.sin(np.abs(dphi) / 2) / dist
+    moving = both & (speed > min_speed_mps)
+    on_spot = both & (np.abs(dphi) > 0.05) & (dist < 0.01)
+    return {
+        "slip_rad": slip[moving],
+        "curvature_1pm": curvature[moving],
+        "reversing": int(np.sum(backwards & moving)),
+        "moving": int(np.sum(moving)),
+        "turns_on_spot": int(np.sum(on_spot)),
+    }

@@ -75,6 +75,8 @@ class Engagement:
     waypoint: int
     octagon_angle_rad: float = 0.0
     room: np.ndarray | None = None  # "make room": the one point to back off to
+    backup: np.ndarray | None = None  # a car backing up before it drives on to the waypoint
+    backed_up: bool = False  # it has, once, on this engagement
 
 
 def escape_frame_angle(origin, goal) -> float:
@@ -92,9 +94,10 @@ def to_frame(points, origin, phi_e):
 class Avoidance:
     """The bookkeeping of Algorithm 1 for all agents; touches only engaged pairs."""
 
-    def __init__(self, n: int, params, length_m, width_m):
+    def __init__(self, n: int, params, length_m, width_m, car=None):
         self.n = n
         self.params = params
+        self.car = np.zeros(n, dtype=bool) if car is None else np.asarray(car, dtype=bool)
         self.length = np.asarray(length_m, dtype=float)
         self.width = np.asarray(width_m, dtype=float)
         self.half_diag = half_diagonal(self.length, self.width)
@@ -111,13 +114,15 @@ class Avoidance:
         self._progress_t = np.zeros(n)
         self._last_rho = np.ones(n)
         self._obstacle_index: dict = {}
+        self._queue_until = np.full(n, -np.inf)  # cars queueing behind a neighbour, until
+        self._t = 0.0
 
-    def remapped(self, old_of_new, length_m, width_m) -> "Avoidance":
+    def remapped(self, old_of_new, length_m, width_m, car=None) -> "Avoidance":
         """The bookkeeping for a new set of agents: ``old_of_new[a]`` is new agent a's index
         here, or -1 for an agent that is new. Kept agents keep their engagements (those with
         agents that left are dropped), their escape points and their stall clocks."""
         old_of_new = np.asarray(old_of_new, dtype=int)
-        new = Avoidance(len(old_of_new), self.params, length_m, width_m)
+        new = Avoidance(len(old_of_new), self.params, length_m, width_m, car)
         new_of_old = {int(o): a for a, o in enumerate(old_of_new) if o >= 0}
         for a, o in enumerate(old_of_new):
             if o < 0:
@@ -141,6 +146,8 @@ class Avoidance:
             new._progress_dist[a] = self._progress_dist[o]
             new._progress_t[a] = self._progress_t[o]
             new._last_rho[a] = self._last_rho[o]
+            new._queue_until[a] = self._queue_until[o]
+        new._t = self._t
         return new
 
     # ----- the objects an agent can engage ------------------------------------------------
@@ -200,6 +207,8 @@ class Avoidance:
         # the paper's own runs; the escape walk and the yielding of Algorithm 1 break the
         # deadlocks the potential cannot (head-on, swaps, neighbours turning into each other).
         self.goal = goal
+        self._t = t
+        close_higher = {i for i, j in close_pairs if j < i}
         # obstacles are known by (source, id), not by index: a co-simulation gathers a
         # different list every step, and an engagement must follow the same object
         keys = {RECT: obstacles.rect_keys, CIRCLE: obstacles.circle_keys}
@@ -250,6 +259,13 @@ class Avoidance:
             e = eng[key]
             shape = self._shape(key, q, agents, obstacles)
             self.target[i] = self._waypoints(i, e, shape)[e.waypoint]
+            if e.backup is not None:
+                dist = float(np.hypot(*(q[i, :2] - e.backup)))
+                if dist < self.params.eps_m or self._stalled(i, t, dist, key, -1):
+                    e.backup = None  # backed up (or as far as it could): on to the waypoint
+                else:
+                    self.target[i] = e.backup
+                    continue
             # line 26: escape point reached -> t_e := now, next vertex, new frame.
             # Choice: an escape point the agent has stopped getting closer to (another agent
             # or a corner holds it off) counts as reached, so the walk goes on.
@@ -257,9 +273,27 @@ class Avoidance:
             # to it keeps the agent's half-diagonal off o): the walk cuts the corner instead of
             # stopping on it, a taut string round o.
             dist = float(np.hypot(*(q[i, :2] - self.target[i])))
+            stalled = self._stalled(i, t, dist, key, e.waypoint)
+            if stalled and self.car[i] and i in close_higher:
+                # Choice (cars): stalled beside a higher-priority neighbour (two cars at the
+                # mouth of a gap that fits one), the lower-priority car queues: it stands for
+                # stall_time_s and lets the other go first, instead of walking on.
+                self._queue_until[i] = t + self.params.stall_time_s
+                stalled = False
+            elif stalled and self.car[i] and agents.reverse[i] and e.room is None:
+                # Choice (cars): stalled on the way to a waypoint (no room to turn towards it),
+                # a car that may reverse first backs up a car length straight behind it, then
+                # drives on to the same waypoint (a three-point turn); the walk goes on only
+                # once it stalls again after that.
+                if not e.backed_up:
+                    heading = np.array([np.cos(q[i, 2]), np.sin(q[i, 2])])
+                    e.backup = q[i, :2] - self.length[i] * heading
+                    e.backed_up = True
+                    self.target[i] = e.backup
+                    continue
             if (
                 dist < self.params.eps_m
-                or self._stalled(i, t, dist, key, e.waypoint)
+                or stalled
                 or self._next_in_sight(i, q, e, key, shape)
             ):
                 wp = self._waypoints(i, e, shape)
@@ -338,10 +372,19 @@ class Avoidance:
         if key[0] == CIRCLE:
             shape = (shape[0], shape[1], 0.0, 2 * shape[2], 2 * shape[2])
         d = self.goal[i] - q[i, :2]
+        heading, stay = q[i, 2], self.params.eta_m
+        if self.car[i]:
+            # Choice: a car drives its way lined up with it (forwards or backwards), so its
+            # rectangle is swept turned to the way; and it stays engaged only while that
+            # sweep touches o (no hysteresis of eta: a gap a car fits through is taken, not
+            # gone round)
+            way = np.arctan2(d[1], d[0])
+            heading = way if np.cos(way - heading) >= 0 else way + np.pi
+            stay = 0.0
         sep = sweep_separation(
-            q[i, 0], q[i, 1], q[i, 2], self.length[i], self.width[i], d[0], d[1], *shape
+            q[i, 0], q[i, 1], heading, self.length[i], self.width[i], d[0], d[1], *shape
         )
-        return sep <= (0.0 if for_engaging else self.params.eta_m)
+        return sep <= (0.0 if for_engaging else stay)
 
     def _engage(self, i, key, shape, t, q, formation_heading):
         """Record t_io (line 5), rebuild the frame at p_i(t_e), t_e = t_io, pick a side."""
@@ -473,6 +516,7 @@ class Avoidance:
         yielding = escaped_by_higher
         if self.params.yield_rule == "paper":
             yielding &= involved < 2
+        yielding |= self._queue_until > self._t
         rho[yielding] = 0.0
         self._last_rho = rho
         mode = np.full(n, TRACKING, dtype=object)

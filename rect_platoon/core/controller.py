@@ -33,6 +33,7 @@ from .kernels import accumulate_pairs, agent_pairs_distance, pair_distance
 from .model import Agents, ControlParams, Obstacles
 from .neighbours import neighbour_pairs, obstacle_candidates
 from .potentials import repulsion, wrap_angle
+from .vehicle import arc_motion, limited_speed, nearest_twist, park, swept_bound_m
 
 VERLET_SKIN_M = 2.0  # margin of the neighbour list: searched again after 1 m of motion
 
@@ -74,9 +75,14 @@ class FormationController:
         self.params = params
         self.agents = agents
         self.formation = formation
-        self.avoidance = Avoidance(agents.n, params, agents.length_m, agents.width_m)
+        self.avoidance = Avoidance(
+            agents.n, params, agents.length_m, agents.width_m, car=agents.car
+        )
         self._numba = params.kernel != "numpy"
         self._verlet = None  # (positions at the search, i, j) of the candidate pairs
+        self._car = agents.car
+        self.speed_mps = np.zeros(agents.n)  # car-like agents' rear-axle speeds (signed)
+        self._parking = np.zeros(agents.n, dtype=int)  # cars parking: 1 driving in, 2 backing
 
     def agent_pairs(self, q):
         """The pairs (i < j, in lexicographic order) where one sees the other: centres within
@@ -110,7 +116,12 @@ class FormationController:
         The agents that stay keep their Algorithm 1 state, renumbered.
         """
         new = FormationController(self.params, agents, formation)
-        new.avoidance = self.avoidance.remapped(old_of_new, agents.length_m, agents.width_m)
+        new.avoidance = self.avoidance.remapped(
+            old_of_new, agents.length_m, agents.width_m, agents.car
+        )
+        old_of_new = np.asarray(old_of_new, dtype=int)
+        kept = old_of_new >= 0
+        new.speed_mps[kept] = self.speed_mps[old_of_new[kept]]
         return new
 
     # ----- the law --------------------------------------------------------------------------
@@ -239,6 +250,7 @@ class FormationController:
         end = t + dt
         substeps = 0
         cmd = None
+        car = self._car
         while end - t > 1e-12:
             if first is not None:
                 cmd, first = first, None
@@ -250,6 +262,10 @@ class FormationController:
             # short when a far reference asks for more speed than an agent may have)
             speed = np.minimum(np.hypot(cmd.u[:, 0], cmd.u[:, 1]), ag.max_speed_mps)
             speed = speed + np.minimum(np.abs(cmd.u[:, 2]), ag.max_turn_rate_radps) * r
+            if car.any():
+                v_want, kappa = self._car_twist(q, cmd)
+                fastest = np.maximum(np.abs(self.speed_mps[car]), np.abs(v_want))
+                speed[car] = swept_bound_m(fastest, kappa, ag.wheelbase_m[car], r[car])
             moving = speed > 0
             h = min(end - t, p.max_substep_s)
             if moving.any():
@@ -271,10 +287,79 @@ class FormationController:
             over = s > bound
             if over.any():
                 dq[over] *= (np.maximum(bound[over], 0.0) / s[over])[:, None]
+            if car.any():
+                dq[car] = 0.0
+                q[car] = self._car_motion(q[car], h, v_want, kappa, bound[car])
             q += dq
             t += h
             substeps += 1
         return q, cmd, substeps
+
+    def _car_twist(self, q, cmd: Command):
+        """The car-like agents' wanted rear-axle speeds and curvatures: the twist nearest the
+        command [49] that a car can drive (core/vehicle.py), within the turn-rate limit."""
+        ag, car, p = self.agents, self._car, self.params
+        u = cmd.u[car].copy()
+        wheelbase, km = ag.wheelbase_m[car], ag.max_curvature_1pm[car]
+        # Choice: an escape point is a waypoint, not a pose: a car drives to it and takes the
+        # heading its way gives it (no goal term for the heading; the collision and obstacle
+        # potentials' heading push stays, so that the nearest twist still descends them).
+        escaping = ~cmd.tracking[car]
+        u[escaping, 2] = cmd.repulse[car][escaping, 2]
+        # Choice: a standing slot (a lattice, a goal point) is parked into (vehicle.park),
+        # where the car may reverse; the repulsion and rho act on the parking twist as on [49].
+        standing = cmd.tracking[car] & ~np.any(cmd.q_ref_dot[car] != 0, axis=1) & ag.reverse[car]
+        state = np.zeros(int(car.sum()), dtype=int)
+        if standing.any():
+            v_p, k_p, state[standing] = park(
+                q[car][standing],
+                cmd.q_ref[car][standing],
+                wheelbase[standing],
+                km[standing],
+                self._parking[car][standing],
+                p.c1 * p.k1,
+            )
+            near = state[standing] > 0
+            standing[standing] = near
+            v_p, k_p = v_p[near], k_p[near]
+            th = q[car][standing, 2]
+            lev = 0.5 * wheelbase[standing]
+            twist = np.column_stack(
+                [
+                    v_p * (np.cos(th) - lev * k_p * np.sin(th)),
+                    v_p * (np.sin(th) + lev * k_p * np.cos(th)),
+                    v_p * k_p,
+                ]
+            )
+            u[standing] = cmd.rho[car][standing, None] * twist + cmd.repulse[car][standing]
+        self._parking[car] = state
+        v, kappa = nearest_twist(
+            u, q[car, 2], wheelbase, km, p.car_heading_weight_m, ag.reverse[car]
+        )
+        turn_cap = ag.max_turn_rate_radps[car] / np.maximum(np.abs(v), 1e-12)
+        return v, np.clip(kappa, -turn_cap, turn_cap)
+
+    def _car_motion(self, q_car, h, v_want, kappa, bound):
+        """Move the car-like agents along their arcs for a sub-step of length h.
+
+        The speed changes within the vehicle's accel and decel limits; the guard then holds
+        the swept bound S (core/vehicle.py) within f g_i / 2: where it would not, the distance
+        is cut to fit (a braking the guard forces, beyond decel if it must: safety first)."""
+        ag, car = self.agents, self._car
+        v0 = self.speed_mps[car]
+        v1 = limited_speed(
+            v0, v_want, h, ag.max_speed_mps[car], ag.max_accel_mps2[car], ag.max_decel_mps2[car]
+        )
+        dist = 0.5 * (v0 + v1) * h
+        wheelbase, r = ag.wheelbase_m[car], ag.half_diagonal_m[car]
+        sweep = swept_bound_m(dist, kappa, wheelbase, r)
+        bound = np.maximum(bound, 0.0)
+        over = sweep > bound
+        if over.any():
+            dist[over] *= bound[over] / sweep[over]
+            v1[over] = dist[over] / h
+        self.speed_mps[car] = v1
+        return arc_motion(q_car, dist, kappa, wheelbase)
 
     def _displacement(self, t, h, q, cmd: Command, gain):
         """Exact goal term plus Euler repulsion over one sub-step, zero where rho = 0."""

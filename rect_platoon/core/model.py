@@ -38,6 +38,9 @@ class ControlParams:
     motion down instead of shortening the step).
     ``kernel``: "auto" (the compiled pair geometry where numba is installed), "numba" or
     "numpy" (the reference; both give the same commands to 1e-9).
+    Car-like agents: ``car_heading_weight_m`` is lambda of the law of
+    :mod:`rect_platoon.core.vehicle` (how many metres of the centre's velocity error one
+    rad/s of turn-rate error is worth).
     """
 
     c1: float = 1e4
@@ -64,6 +67,7 @@ class ControlParams:
     max_substep_s: float = 0.05
     min_substep_s: float = 1e-3
     kernel: str = "auto"
+    car_heading_weight_m: float = 1.0
 
     def __post_init__(self):
         for name in (
@@ -84,6 +88,7 @@ class ControlParams:
             "stall_time_s",
             "lookahead_s",
             "stuck_distance_m",
+            "car_heading_weight_m",
         ):
             _positive(name, getattr(self, name))
         for name in ("a_agent", "a_obstacle"):
@@ -112,6 +117,9 @@ class ControlParams:
             raise ValueError("min_substep_s: expected at most max_substep_s")
 
 
+MODELS = ("holonomic", "bicycle")
+
+
 def _per_agent(name: str, value, n: int) -> np.ndarray:
     arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
     arr.setflags(write=False)
@@ -125,6 +133,12 @@ class Agents:
     ``comm_range_m`` is R_i (neighbours whose centres are within it are seen),
     ``sensing_range_m`` is nu_i (obstacles whose nearest point is within it of the agent's
     centre are seen). Speed and turn-rate limits default to none.
+
+    ``model``: "holonomic" (the paper's qdot = u [18]) or "bicycle" (a car: see
+    :mod:`rect_platoon.core.vehicle`), one for all or one per agent. The bicycle's
+    ``wheelbase_m`` (default 0.6 of the length; NaN means the default), ``max_steer_rad``
+    (default 35 degrees), ``max_accel_mps2`` and ``max_decel_mps2`` (default none) and
+    ``reverse`` (may it drive backwards; default yes) are unused by holonomic agents.
     """
 
     length_m: np.ndarray
@@ -133,6 +147,12 @@ class Agents:
     sensing_range_m: np.ndarray = field(default=10.0)
     max_speed_mps: np.ndarray = field(default=np.inf)
     max_turn_rate_radps: np.ndarray = field(default=np.inf)
+    model: tuple[str, ...] | str = "holonomic"
+    wheelbase_m: np.ndarray = field(default=np.nan)
+    max_steer_rad: np.ndarray = field(default=np.radians(35.0))
+    max_accel_mps2: np.ndarray = field(default=np.inf)
+    max_decel_mps2: np.ndarray = field(default=np.inf)
+    reverse: np.ndarray = field(default=True)
 
     def __post_init__(self):
         n = np.asarray(self.length_m).size
@@ -143,9 +163,45 @@ class Agents:
             "sensing_range_m",
             "max_speed_mps",
             "max_turn_rate_radps",
+            "max_steer_rad",
+            "max_accel_mps2",
+            "max_decel_mps2",
         ):
             object.__setattr__(self, name, _per_agent(name, getattr(self, name), n))
             _positive(name, getattr(self, name))
+        for name in ("length_m", "width_m", "comm_range_m", "sensing_range_m"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise ValueError(f"{name}: expected finite numbers, got {getattr(self, name)}")
+        if np.any(self.max_steer_rad >= np.pi / 2):
+            raise ValueError(
+                f"max_steer_rad: expected angles below pi/2, got {self.max_steer_rad}"
+            )
+        wheelbase = _per_agent("wheelbase_m", self.wheelbase_m, n).copy()
+        wheelbase[np.isnan(wheelbase)] = 0.6 * self.length_m[np.isnan(wheelbase)]
+        if not np.all(np.isfinite(wheelbase) & (wheelbase > 0)):
+            raise ValueError(f"wheelbase_m: expected positive lengths, got {wheelbase}")
+        wheelbase.setflags(write=False)
+        object.__setattr__(self, "wheelbase_m", wheelbase)
+        model = (self.model,) * n if isinstance(self.model, str) else tuple(self.model)
+        if len(model) != n or any(m not in MODELS for m in model):
+            raise ValueError(
+                f"model: expected {' or '.join(map(repr, MODELS))} (one, or one per agent), "
+                f"got {self.model!r}"
+            )
+        object.__setattr__(self, "model", model)
+        rev = np.broadcast_to(np.asarray(self.reverse, dtype=bool), (n,)).copy()
+        rev.setflags(write=False)
+        object.__setattr__(self, "reverse", rev)
+
+    @property
+    def car(self) -> np.ndarray:
+        """(n,) bool: which agents are car-like (the bicycle model)."""
+        return np.array([m == "bicycle" for m in self.model], dtype=bool)
+
+    @property
+    def max_curvature_1pm(self) -> np.ndarray:
+        """tan(max_steer) / L: the tightest turn a car-like agent can drive."""
+        return np.tan(self.max_steer_rad) / self.wheelbase_m
 
     @property
     def n(self) -> int:

@@ -1,0 +1,209 @@
+"""Car-like agents: the kinematic bicycle, its exact motion over a sub-step, and the law that
+turns the paper's commanded velocity [49] into a speed and a curvature.
+
+The model (a rear-axle kinematic bicycle). The agent's state stays the rectangle's centre and
+heading, q = (x, y, phi). Its two axles sit symmetrically about the centre, ``L`` (the
+wheelbase) apart, so the rear axle is at p - (L/2) e(phi), e(phi) = (cos phi, sin phi). The
+inputs are the signed speed v of the rear axle along the heading and the steering angle delta;
+the curvature of the rear axle's path is kappa = tan(delta) / L, bounded by
+kappa_max = tan(delta_max) / L:
+
+    rear' = v e(phi),   phi' = v kappa          (no slip at the rear axle)
+
+The centre's velocity is then v e(phi) + (L/2) v kappa e_perp(phi): in a turn the centre moves
+atan(kappa L / 2) off its heading, as any real car's centre does; the rear axle never slips.
+With v = 0 nothing moves: no turn on the spot.
+
+Exact motion over a sub-step. With kappa held, the rear axle runs along a circle whatever the
+speed profile; after a distance s the heading has turned by kappa s and the rear axle has moved
+along the chord s sinc(kappa s / 2) in the direction phi + kappa s / 2. Every point of the body
+turns about the instantaneous centre of rotation, so no point travels farther than
+
+    S = |s| (sqrt(1 + (kappa L / 2)^2) + |kappa| r)            (r the half-diagonal)
+
+(the centre lies sqrt(1/kappa^2 + L^2/4) from that centre of rotation and turns through
+|kappa s|; a corner lies at most r farther). :func:`swept_bound_m` is that bound; the guard of
+``controller.py`` holds S_i + S_j <= f g_ij with it, so the no-collision argument of the
+holonomic agents carries over to the arcs word for word.
+
+The law (Choice; our own, stated with what is proved and what is only measured). The paper's
+law [49] commands the centre's velocity w = (u_x, u_y) and a turn rate u_phi. A car can only
+realise the twists (v e + omega (L/2) e_perp, omega) with |omega| <= kappa_max |v|. We take
+the nearest one in the weighted least-squares sense,
+
+    min  |v e + omega l e_perp - w|^2 + lambda^2 (omega - u_phi)^2,   l = L/2,
+    s.t. |omega| <= kappa_max |v|   (and v >= 0 where reversing is not allowed),
+
+a convex quadratic over the union of two convex cones (forward and reverse), solved in closed
+form: the unconstrained minimiser where it is feasible, else the best of the cones' boundary
+rays. Where [49]'s command is feasible the car does exactly what the holonomic agent would.
+Proved (linearising about a reference moving straight ahead at v_r > 0 with a lateral error
+e_y and heading error e_phi, gains c1 k1 = c2 k2 = k): the error dynamics have trace < 0 and
+determinant k l v_r / (l^2 + lambda^2) > 0, so a car following a reference that moves forward
+converges to it locally. For a reference standing still the determinant is 0: no smooth
+time-invariant law can park a car (Brockett's condition), and this one only measurably does so
+by manoeuvring (forward and back where reversing is allowed). Everything else (curvature
+saturation, the obstacle terms, Algorithm 1) is measured, not proved.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def rear_axle(q: np.ndarray, wheelbase_m) -> np.ndarray:
+    """(n, 2) rear-axle positions of centre poses q (n, 3)."""
+    half = 0.5 * np.asarray(wheelbase_m, dtype=float)
+    return q[:, :2] - half[..., None] * np.column_stack([np.cos(q[:, 2]), np.sin(q[:, 2])])
+
+
+def swept_bound_m(distance_m, curvature_1pm, wheelbase_m, half_diagonal_m) -> np.ndarray:
+    """The farthest any point of the rectangle travels while its rear axle runs ``distance_m``
+    along an arc of ``curvature_1pm`` (see the module docstring)."""
+    s = np.abs(distance_m)
+    k = np.abs(curvature_1pm)
+    return s * (np.sqrt(1.0 + (0.5 * wheelbase_m * k) ** 2) + k * half_diagonal_m)
+
+
+def arc_motion(q: np.ndarray, distance_m, curvature_1pm, wheelbase_m) -> np.ndarray:
+    """Centre poses after the rear axle has run ``distance_m`` (signed) along an arc of
+    ``curvature_1pm`` (1/m, positive to the left), exactly."""
+    q = np.asarray(q, dtype=float)
+    s = np.asarray(distance_m, dtype=float)
+    turn = s * np.asarray(curvature_1pm, dtype=float)
+    rear = rear_axle(q, wheelbase_m)
+    mid = q[:, 2] + 0.5 * turn
+    chord = s * np.sinc(turn / (2 * np.pi))  # sin(turn/2) / (turn/2), stable at 0
+    heading = q[:, 2] + turn
+    half = 0.5 * np.asarray(wheelbase_m, dtype=float)
+    out = np.empty_like(q)
+    out[:, 0] = rear[:, 0] + chord * np.cos(mid) + half * np.cos(heading)
+    out[:, 1] = rear[:, 1] + chord * np.sin(mid) + half * np.sin(heading)
+    out[:, 2] = heading
+    return out
+
+
+def nearest_twist(u, heading_rad, wheelbase_m, max_curvature_1pm, heading_weight_m, reverse):
+    """The car-like twist nearest the commanded one (the module docstring's problem).
+
+    u: (n, 3) the paper's command [49] for the centre (u_x, u_y, u_phi). Returns the rear
+    axle's signed speed v (n,) and the curvature kappa (n,) with |kappa| <= max_curvature_1pm
+    (kappa is 0 where v is 0). ``reverse`` (n,) bool: may the agent drive backwards.
+    """
+    u = np.asarray(u, dtype=float)
+    c, s = np.cos(heading_rad), np.sin(heading_rad)
+    a = c * u[:, 0] + s * u[:, 1]  # along the heading
+    b = -s * u[:, 0] + c * u[:, 1]  # across it
+    w = u[:, 2]
+    n = len(a)
+    lev = 0.5 * np.broadcast_to(np.asarray(wheelbase_m, dtype=float), (n,))
+    lam2 = np.broadcast_to(np.asarray(heading_weight_m, dtype=float), (n,)) ** 2
+    km = np.broadcast_to(np.asarray(max_curvature_1pm, dtype=float), (n,))
+    rev = np.broadcast_to(np.asarray(reverse, dtype=bool), (n,))
+
+    def cost(v, om):  # over (n, candidates)
+        return (
+            (v - a[:, None]) ** 2
+            + (om * lev[..., None] - b[:, None]) ** 2
+            + lam2[..., None] * (om - w[:, None]) ** 2
+        )
+
+    # candidates: the unconstrained minimiser, the four boundary half-rays, the apex
+    cand_v = np.zeros((n, 6))
+    cand_k = np.zeros((n, 6))
+    ok = np.zeros((n, 6), dtype=bool)
+    v0 = a
+    om0 = (lev * b + lam2 * w) / (lev**2 + lam2)
+    feasible = (np.abs(om0) <= km * np.abs(v0)) & ((v0 >= 0) | rev)
+    cand_v[:, 0] = v0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cand_k[:, 0] = np.where(v0 != 0, om0 / v0, 0.0)
+    ok[:, 0] = feasible
+    col = 1
+    for sign_k in (1.0, -1.0):
+        kk = sign_k * km  # omega = kk v on this line
+        v_line = (a + kk * lev * b + lam2 * kk * w) / (1.0 + kk**2 * lev**2 + lam2 * kk**2)
+        for forward in (True, False):
+            v = np.maximum(v_line, 0.0) if forward else np.minimum(v_line, 0.0)
+            cand_v[:, col] = v
+            cand_k[:, col] = np.where(v != 0, kk, 0.0)
+            ok[:, col] = True if forward else rev
+            col += 1
+    ok[:, 5] = True  # standing still
+    j = np.where(ok, cost(cand_v, cand_v * cand_k), np.inf)
+    best = np.argmin(j, axis=1)
+    rows = np.arange(n)
+    return cand_v[rows, best], cand_k[rows, best]
+
+
+def limited_speed(v_now, v_want, h, max_speed, max_accel, max_decel) -> np.ndarray:
+    """The rear axle's speed at the end of a sub-step of length h, its speed held within
+    max_speed, its change within max_accel (speeding up) and max_decel (slowing down); it
+    reaches zero before it changes direction (never through zero within one sub-step)."""
+    v_want = np.clip(v_want, -max_speed, max_speed)
+    up = max_accel * h
+    down = max_decel * h
+    pos, neg = v_now > 0, v_now < 0
+    hi = np.where(pos, v_now + up, np.where(neg, np.minimum(v_now + down, 0.0), up))
+    lo = np.where(pos, np.maximum(v_now - down, 0.0), np.where(neg, v_now - up, -up))
+    return np.clip(v_want, lo, hi)
+
+
+PARK_LATERAL_TOL_M = 0.05  # a parked car is done within this of its slot's line ...
+PARK_HEADING_TOL_RAD = 0.02  # ... and this of its heading
+PARK_REACH = 3.0  # parking starts within this many least turning radii of the slot
+PARK_CREEP_MPS = 0.5  # the least speed of a parking car more than 10 cm from where it goes
+
+
+def park(q, q_slot, wheelbase_m, max_curvature_1pm, state, gain_1ps):
+    """Park car-like agents into standing slots: the rear axle follows the slot's line.
+
+    A standing reference cannot be reached by any smooth time-invariant law (Brockett), so
+    this one switches (Choice). With the slot's rear axle r_d, its heading phi_d and the
+    car's rear axle r, let xi and eta be r - r_d along and across the slot's line,
+    psi = phi - phi_d, R = 1 / kappa_max the least turning radius and sigma the direction of
+    motion. The car drives along the line towards the slot, v = -gain xi, steering with the
+    vector-field path-following law kappa = -sigma (2 / R) (psi - psi_d),
+    psi_d = -sigma atan(eta / R): it heads for the line at up to 90 degrees when far from it
+    and, linearised per metre driven, eta'' + (2/R) eta' + (2/R^2) eta = 0 forwards and
+    backwards alike (damping 1/sqrt(2)). When it has come to its slot (xi > -0.05 R) with
+    eta or psi still beyond the tolerances, it backs up along the line to xi = -2 R and
+    drives in again.
+
+    An agent starts parking within PARK_REACH * R of its slot and goes on until it is twice
+    as far; farther agents drive to the slot with the general law. state: (n,) int, 0 not
+    parking, 1 driving in, 2 backing up (the caller keeps it between calls). Returns the rear
+    axle's wanted speed (n,), its curvature (n,) and the new state (0 where the general law
+    drives).
+    """
+    lev = 0.5 * np.asarray(wheelbase_m, dtype=float)
+    km = np.asarray(max_curvature_1pm, dtype=float)
+    radius = 1.0 / km
+    e = np.column_stack([np.cos(q[:, 2]), np.sin(q[:, 2])])
+    ed = np.column_stack([np.cos(q_slot[:, 2]), np.sin(q_slot[:, 2])])
+    d = (q[:, :2] - lev[:, None] * e) - (q_slot[:, :2] - lev[:, None] * ed)
+    xi = d[:, 0] * ed[:, 0] + d[:, 1] * ed[:, 1]
+    eta = -d[:, 0] * ed[:, 1] + d[:, 1] * ed[:, 0]
+    psi = np.angle(np.exp(1j * (q[:, 2] - q_slot[:, 2])))
+    state = np.asarray(state, dtype=int)
+    reach = np.hypot(xi, eta) / (PARK_REACH * radius)
+    near = np.where(state > 0, reach < 2.0, reach < 1.0)  # hysteresis: no chatter at the edge
+    done = (np.abs(eta) < PARK_LATERAL_TOL_M) & (np.abs(psi) < PARK_HEADING_TOL_RAD)
+    back_to = -2.0 * (radius + np.abs(eta))
+    backing = (state == 2) & near
+    backing &= ~(done | (xi < 0.95 * back_to))
+    backing |= near & ~done & (xi > -0.05 * radius)
+    # backing up to -2 R; or, lined up, along the line to the slot either way; else forwards
+    def towards(target):  # v = gain (target - xi), at least PARK_CREEP_MPS outside 10 cm
+        gap = target - xi
+        return gain_1ps * gap + PARK_CREEP_MPS * np.clip(gap / 0.1, -1.0, 1.0)
+
+    v = np.where(
+        backing,
+        np.minimum(towards(back_to), 0.0),
+        np.where(done, towards(0.0), np.maximum(towards(0.0), 0.0)),
+    )
+    sigma = np.where(v < 0, -1.0, 1.0)
+    psi_d = -sigma * np.arctan(eta / radius)
+    kappa = np.clip(-sigma * (2.0 / radius) * np.angle(np.exp(1j * (psi - psi_d))), -km, km)
+    return v, kappa, np.where(near, np.where(backing, 2, 1), 0)

@@ -1,0 +1,301 @@
+"""Car-like agents (rect_platoon/core/vehicle.py): the bicycle's exact arcs, its swept bound,
+the nearest-twist law, the limits, and the guard's no-collision property for cars."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from oracle import corners, min_gaps
+
+from rect_platoon.analysis import load_run
+from rect_platoon.analysis.measures import car_motion
+from rect_platoon.core import controller as controller_module
+from rect_platoon.core.controller import FormationController
+from rect_platoon.core.formations import Formation
+from rect_platoon.core.model import Agents, ControlParams, Obstacles
+from rect_platoon.core.vehicle import (
+    arc_motion,
+    limited_speed,
+    nearest_twist,
+    park,
+    rear_axle,
+    swept_bound_m,
+)
+from rect_platoon.kinematic import run
+from rect_platoon.scenario import build
+from rect_platoon.sweep.layouts import random_poses
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+def _random_arcs(rng, n):
+    q = np.column_stack([rng.uniform(-50, 50, n), rng.uniform(-50, 50, n), rng.uniform(-4, 4, n)])
+    s = rng.uniform(-6, 6, n)
+    kappa = rng.uniform(-0.6, 0.6, n)
+    kappa[: n // 10] = 0.0  # straight lines too
+    wheelbase = rng.uniform(1.0, 4.0, n)
+    return q, s, kappa, wheelbase
+
+
+def _euler(q, s, kappa, wheelbase, steps):
+    """The bicycle's ODE per metre of the rear axle: r' = e(phi), phi' = kappa; explicit
+    Euler, nothing shared with arc_motion but rear_axle's offset."""
+    rear = rear_axle(q, wheelbase)
+    phi = q[:, 2].copy()
+    ds = s / steps
+    for _ in range(steps):
+        rear = rear + ds[:, None] * np.column_stack([np.cos(phi), np.sin(phi)])
+        phi = phi + ds * kappa
+    half = 0.5 * wheelbase
+    return np.column_stack([rear[:, 0] + half * np.cos(phi), rear[:, 1] + half * np.sin(phi), phi])
+
+
+def test_arc_motion_matches_a_fine_euler_reference():
+    rng = np.random.default_rng(1)
+    q, s, kappa, wheelbase = _random_arcs(rng, 300)
+    exact = arc_motion(q, s, kappa, wheelbase)
+    fine = _euler(q, s, kappa, wheelbase, 20_000)
+    # Euler's error is about s^2 kappa / steps < 1e-3 here
+    np.testing.assert_allclose(exact, fine, atol=1e-3)
+    finer = _euler(q, s, kappa, wheelbase, 80_000)
+    # and it is Euler's, not ours: four times the steps, a quarter of the difference
+    assert np.abs(finer - exact).max() < 0.3 * np.abs(fine - exact).max()
+
+
+def test_arc_motion_is_rigid_and_reversible():
+    rng = np.random.default_rng(2)
+    q, s, kappa, wheelbase = _random_arcs(rng, 200)
+    there = arc_motion(q, s, kappa, wheelbase)
+    back = arc_motion(there, -s, kappa, wheelbase)
+    np.testing.assert_allclose(back, q, atol=1e-9)
+    # the rear axle runs a circle of radius 1/kappa: no slip, exactly
+    r0, r1 = rear_axle(q, wheelbase), rear_axle(there, wheelbase)
+    chord = np.hypot(*(r1 - r0).T)
+    turn = s * kappa
+    np.testing.assert_allclose(chord, np.abs(s * np.sinc(turn / (2 * np.pi))), atol=1e-9)
+    mid = np.arctan2(*(r1 - r0).T[::-1])
+    along = np.angle(np.exp(1j * (mid - (q[:, 2] + turn / 2))))
+    moved = chord > 1e-6
+    dev = np.minimum(np.abs(along), np.pi - np.abs(along))[moved]
+    assert dev.max() < 1e-9
+
+
+def test_zero_distance_moves_nothing_whatever_the_steering():
+    rng = np.random.default_rng(3)
+    q, _, kappa, wheelbase = _random_arcs(rng, 100)
+    out = arc_motion(q, np.zeros(100), kappa, wheelbase)
+    np.testing.assert_allclose(out, q, atol=1e-12)  # no turn on the spot
+
+
+def test_swept_bound_covers_every_point_on_the_way():
+    rng = np.random.default_rng(4)
+    q, s, kappa, wheelbase = _random_arcs(rng, 200)
+    length = wheelbase / 0.6
+    width = rng.uniform(0.8, 2.5, 200)
+    r = 0.5 * np.hypot(length, width)
+    bound = swept_bound_m(s, kappa, wheelbase, r)
+    start = corners(q[:, 0], q[:, 1], q[:, 2], length, width)
+    prev = start
+    travelled = np.zeros((200, 4))
+    reach = np.zeros((200, 4))
+    for frac in np.linspace(0, 1, 401)[1:]:
+        p = arc_motion(q, frac * s, kappa, wheelbase)
+        c = corners(p[:, 0], p[:, 1], p[:, 2], length, width)
+        travelled += np.hypot(*(c - prev).transpose(2, 0, 1))
+        reach = np.maximum(reach, np.hypot(*(c - start).transpose(2, 0, 1)))
+        prev = c
+    assert np.all(travelled.max(axis=1) <= bound + 1e-9)
+    assert np.all(reach.max(axis=1) <= bound + 1e-9)
+    # the straight-line bound of the holonomic agents (chord plus turn times r) is not enough
+    # on an arc: the centre's path is longer than its chord
+    end = arc_motion(q, s, kappa, wheelbase)
+    chord_bound = np.hypot(*(end[:, :2] - q[:, :2]).T) + np.abs(s * kappa) * r
+    assert np.any(travelled.max(axis=1) > chord_bound + 1e-6)
+
+
+def test_nearest_twist_is_feasible_and_nearest():
+    rng = np.random.default_rng(5)
+    n = 400
+    u = rng.normal(0, 3, (n, 3))
+    heading = rng.uniform(-4, 4, n)
+    wheelbase = rng.uniform(1.5, 3.5, n)
+    km = np.tan(np.radians(rng.uniform(20, 40, n))) / wheelbase
+    reverse = rng.random(n) < 0.5
+    lam = 1.0
+    v, kappa = nearest_twist(u, heading, wheelbase, km, lam, reverse)
+    assert np.all(np.abs(kappa) <= km + 1e-12)
+    assert np.all(kappa[v == 0] == 0)
+    assert np.all(v[~reverse] >= 0)
+
+    e = np.column_stack([np.cos(heading), np.sin(heading)])
+    perp = np.column_stack([-np.sin(heading), np.cos(heading)])
+    lev = wheelbase / 2
+
+    def cost(vv, kk):
+        om = vv * kk
+        vel = vv[:, None] * e + (om * lev)[:, None] * perp
+        return np.sum((vel - u[:, :2]) ** 2, axis=1) + lam**2 * (om - u[:, 2]) ** 2
+
+    best = cost(v, kappa)
+    for _ in range(300):  # no sampled feasible twist does better
+        vv = rng.normal(0, 4, n)
+        vv = np.where(reverse, vv, np.abs(vv))
+        kk = rng.uniform(-1, 1, n) * km
+        assert np.all(best <= cost(vv, kk) + 1e-9)
+    # a command a car can drive is driven as it is
+    v0 = rng.uniform(0.5, 5, n)
+    k0 = rng.uniform(-1, 1, n) * km
+    om0 = v0 * k0
+    feasible = np.column_stack(
+        [v0 * e[:, 0] + om0 * lev * perp[:, 0], v0 * e[:, 1] + om0 * lev * perp[:, 1], om0]
+    )
+    v1, k1 = nearest_twist(feasible, heading, wheelbase, km, lam, reverse)
+    np.testing.assert_allclose(v1, v0, rtol=1e-9)
+    np.testing.assert_allclose(k1, k0, rtol=1e-9, atol=1e-12)
+
+
+def test_limited_speed_keeps_every_limit():
+    rng = np.random.default_rng(6)
+    n = 2000
+    v_now = rng.normal(0, 5, n)
+    v_now[:100] = 0.0
+    want = rng.normal(0, 10, n)
+    h = rng.uniform(0.001, 0.5, n)
+    vmax, acc, dec = rng.uniform(1, 8, n), rng.uniform(0.5, 3, n), rng.uniform(1, 6, n)
+    v_now = np.clip(v_now, -vmax, vmax)
+    out = limited_speed(v_now, want, h, vmax, acc, dec)
+    assert np.all(np.abs(out) <= vmax + 1e-12)
+    faster = np.abs(out) > np.abs(v_now)
+    slower = ~faster
+    assert np.all(np.abs(out - v_now)[faster] <= acc[faster] * h[faster] + 1e-12)
+    assert np.all(np.abs(out - v_now)[slower] <= dec[slower] * h[slower] + 1e-12)
+    assert np.all(out * v_now >= 0)  # never through zero in one sub-step
+
+
+def test_a_car_parks_into_a_standing_slot_from_anywhere_near():
+    rng = np.random.default_rng(7)
+    f = Formation("points", 1, points=((0.0, 0.0, 0.0),))
+    for _ in range(8):
+        agents = Agents([4.5], [1.8], model="bicycle")
+        c = FormationController(ControlParams(), agents, f)
+        q = np.array([[rng.uniform(-8, 8), rng.uniform(-8, 8), rng.uniform(-np.pi, np.pi)]])
+        t = 0.0
+        while t < 60.0:
+            q, _, _ = c.step(t, q, 0.1, Obstacles())
+            t += 0.1
+        assert np.hypot(*q[0, :2]) < 0.1
+        assert abs(np.angle(np.exp(1j * q[0, 2]))) < 0.05
+
+
+def test_park_switches_to_backing_only_when_not_lined_up():
+    q_slot = np.zeros((2, 3))
+    q = np.array([[0.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # in the slot; beside it
+    v, kappa, state = park(q, q_slot, np.array([2.7, 2.7]), np.array([0.26, 0.26]), [0, 0], 1.0)
+    assert v[0] == 0.0 and state[0] == 1
+    assert v[1] < 0 and state[1] == 2
+
+
+def test_car_limits_hold_over_every_step_and_it_converges():
+    # a car behind a moving slot, offset and turned: every limit holds, and it catches up
+    f = Formation("line", 1, speed_mps=3.0, first_offset_m=-1.0, spacing_m=1.0)
+    agents = Agents(
+        [4.5], [1.8], model="bicycle", max_speed_mps=6.0, max_accel_mps2=2.0,
+        max_decel_mps2=4.0, max_steer_rad=0.5, reverse=False,
+    )  # fmt: skip
+    c = FormationController(ControlParams(), agents, f)
+    q = np.array([[-10.0, 6.0, 1.0]])
+    t, dt = 0.0, 0.05  # = max_substep_s: one sub-step a step
+    v_prev = 0.0
+    km = np.tan(0.5) / agents.wheelbase_m[0]
+    for _ in range(600):
+        q2, cmd, ns = c.step(t, q, dt, Obstacles())
+        assert ns == 1
+        v = c.speed_mps[0]
+        assert 0.0 <= v <= 6.0 + 1e-12
+        dv = v - v_prev
+        assert -4.0 * dt - 1e-12 <= dv <= 2.0 * dt + 1e-12
+        r0, r1 = rear_axle(q, agents.wheelbase_m), rear_axle(q2, agents.wheelbase_m)
+        ds = np.hypot(*(r1 - r0)[0])
+        dphi = abs(q2[0, 2] - q[0, 2])
+        assert 2 * np.sin(dphi / 2) <= km * ds * (1 + 1e-9) + 1e-12  # curvature of the arc
+        assert ds <= 0.5 * (v + v_prev) * dt + 1e-9
+        q, t, v_prev = q2, t + dt, v
+    qf, _ = f.reference(t)
+    assert np.hypot(*(q[0, :2] - qf[0, :2])) < 0.05
+    assert abs(q[0, 2] - qf[0, 2]) < 0.01
+
+
+def _head_on(step_s, duration_s=20.0):
+    f = Formation("points", 2, points=((15.0, 0.0, 0.0), (-15.0, 0.0, np.pi)))
+    agents = Agents([4.5, 4.5], [1.8, 1.8], model="bicycle", reverse=False)
+    c = FormationController(ControlParams(), agents, f)
+    q = np.array([[-6.0, 0.0, 0.0], [6.0, 0.0, np.pi]])
+    t, least = 0.0, np.inf
+    while t < duration_s:
+        q, _, _ = c.step(t, q, step_s, Obstacles())
+        t += step_s
+        a, b = shapely.polygons(corners(q[:, 0], q[:, 1], q[:, 2], 4.5, 1.8))
+        least = min(least, -1.0 if a.intersects(b) else a.distance(b))
+    return least
+
+
+@pytest.mark.parametrize("step_s", [0.05, 0.25, 1.0])
+def test_guard_keeps_cars_apart_at_any_step(step_s):
+    assert _head_on(step_s) > 0
+
+
+def test_without_the_swept_bound_cars_collide(monkeypatch):
+    # the same head-on cars with the guard's bound for arcs dropped: they drive into each other
+    monkeypatch.setattr(controller_module, "swept_bound_m", lambda s, k, wb, r: 0.0 * s)
+    assert _head_on(1.0) < 0
+
+
+def _car_scenario(name, step_s, seed, n, duration_s, tmp_path):
+    raw = tomllib.loads((SCENARIOS / f"{name}.toml").read_text())
+    rng = np.random.default_rng([seed, int(step_s * 100), 7])
+    raw["agents"].update(
+        count=n,
+        model="bicycle",
+        initial="explicit",
+        poses=random_poses(rng, n, 3.0, 1.0, (-40, 40, -40, 40), min_gap_m=0.5),
+    )
+    raw["scenario"].update(duration_s=duration_s, step_s=step_s, seed=seed)
+    return build(raw, f"{name}-car{seed}")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(2))
+@pytest.mark.parametrize("step_s", [0.01, 0.1, 0.25])
+@pytest.mark.parametrize("name", ["paper_circle", "paper_lattice"])
+def test_random_car_layouts_never_overlap_and_never_slip(name, step_s, seed, tmp_path):
+    rng = np.random.default_rng([seed, int(step_s * 100)])
+    n = int(rng.integers(2, 13))
+    sc = _car_scenario(name, step_s, seed, n, 6.0, tmp_path)
+    summary = run(sc, tmp_path).summary
+    agent_gap, _ = min_gaps(tmp_path)
+    assert agent_gap > 0, f"{n} cars: two touched or overlapped (shapely gap {agent_gap})"
+    assert summary["min_agent_gap_m"] > 0
+    m = car_motion(load_run(tmp_path), sc.agents.wheelbase_m)
+    assert m["turns_on_spot"] == 0
+    if step_s <= 0.05:  # one sub-step a record: the arcs are seen whole
+        assert np.degrees(m["slip_rad"].max(initial=0.0)) < 0.5
+
+
+@pytest.mark.parametrize("n", [2, 8])
+def test_car_antipodal_swaps_arrive(n, tmp_path):
+    raw = {
+        "scenario": {"duration_s": 60.0, "step_s": 0.1},
+        "agents": {
+            "count": n, "initial": "circle", "initial_radius_m": 10.0 if n == 2 else 30.0,
+            "model": "bicycle",
+        },
+        "formation": {"kind": "antipodal"},
+    }  # fmt: skip
+    summary = run(build(raw, f"car-antipodal{n}"), tmp_path).summary
+    aa, _ = min_gaps(tmp_path)
+    assert aa > 0
+    assert summary["formation_time_s"] is not None, "a car did not arrive"
