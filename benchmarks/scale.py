@@ -130,7 +130,8 @@ def sumo_cases(n: int, api: str = "libsumo", read: str = "auto"):
             conn.vehicle.add(vid, "r", typeID="agent", departPos=str(590 - 5.5 * k))
         conn.simulationStep()
         placed += len(batch)
-        write_poses(conn, ids[:placed], q0[:placed], np.full(n, 3.0))
+        # one length per placed vehicle (write_poses is vectorised: no silent zip truncation)
+        write_poses(conn, ids[:placed], q0[:placed], np.full(placed, 3.0))
     conn.simulationStep()
     for vid in ids:
         conn.vehicle.setSpeedMode(vid, 0)

@@ -1,9 +1,9 @@
 """Command line: ``rect-platoon run | plot | animate | report | compare | sweep``.
 
-``run SCENARIO [--out DIR] [--seed N] [--duration S] [--step S] [--no-plots]`` runs a scenario;
-the others read run folders (or trajectories CSVs). The CLI only parses arguments and calls
-the library. Bad input is one line on stderr and exit code 2; an interrupted run keeps what it
-recorded and exits with 130.
+``run SCENARIO [--out DIR] [--seed N] [--duration S] [--step S] [--no-plots] [--format F]``
+runs a scenario; the others read run folders (or trajectories CSV / Parquet files). The CLI
+only parses arguments and calls the library. Bad input is one line on stderr and exit code 2;
+an interrupted run keeps what it recorded and exits with 130.
 """
 
 from __future__ import annotations
@@ -27,6 +27,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--step", type=float, default=None, help="outer step length, s")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--no-plots", action="store_true", help="do not write the figures")
+    r.add_argument(
+        "--format",
+        choices=("csv", "parquet"),
+        default="csv",
+        help="records as trajectories.csv / obstacles.csv (default) or .parquet",
+    )
     r.add_argument(
         "--gui", action="store_true", help="SUMO scenarios: run in sumo-gui (through traci)"
     )
@@ -192,7 +198,7 @@ def main(argv=None) -> int:
     if scenario.sumo is not None and args.gui:
         scenario.sumo["api"] = "traci-gui"
     try:
-        result = run(scenario, out, quiet=args.quiet)
+        result = run(scenario, out, quiet=args.quiet, record_format=args.format)
     except SumoError as e:
         print(f"rect-platoon: {scenario.path}: {e}", file=sys.stderr)
         return 2
@@ -218,7 +224,8 @@ def main(argv=None) -> int:
             }
         )
     )
-    print(f"wrote {out}/trajectories.csv, obstacles.csv, summary.json")
+    ext = args.format
+    print(f"wrote {out}/trajectories.{ext}, obstacles.{ext}, summary.json")
     if not args.no_plots:
         from .analysis.plots import write_figures
 

@@ -130,8 +130,11 @@ def _check_in_route_files(ids, route_files) -> None:
             raise SumoError(f"sumo.vehicles: unknown vehicle ID {vid!r} (not in the route files)")
 
 
-def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
-    """Run a SUMO scenario headless; the records are written as the run goes.
+def run(
+    scenario: Scenario, out_dir, quiet: bool = True, log=None, record_format: str = "csv"
+) -> RunResult:
+    """Run a SUMO scenario headless; the records are written as the run goes, in
+    ``record_format`` "csv" or "parquet" (see :class:`~rect_platoon.recording.Recorder`).
 
     Raises :class:`SumoError` if SUMO cannot start or the agents cannot depart. An interrupt
     stops the run cleanly (summary ``"interrupted": true``) and is raised again.
@@ -175,7 +178,7 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
                 s["path_lane_index"],
                 leader_xy=tuple(read_poses(conn, ids[:1])[0, :2]),
             )
-        recorder = Recorder(out_dir)
+        recorder = Recorder(out_dir, format=record_format)
         ag = scenario.agents
         given = scenario.raw.get("agents", {})
         platoon = Platoon(

@@ -24,22 +24,23 @@ class RunResult:
     summary: dict
 
 
-def run(scenario: Scenario, out_dir, quiet: bool = True) -> RunResult:
+def run(scenario: Scenario, out_dir, quiet: bool = True, record_format: str = "csv") -> RunResult:
     """Run a scenario headless; trajectories and obstacles are written as the run goes.
 
     An interrupt (Ctrl-C) stops the run cleanly: what was recorded stays, summary.json says
     ``"interrupted": true``, and the KeyboardInterrupt is raised again for the caller. The
-    first Ctrl-C stops it after the step it is in (a second one at once).
+    first Ctrl-C stops it after the step it is in (a second one at once). ``record_format``:
+    "csv" or "parquet" (see :class:`~rect_platoon.recording.Recorder`).
     """
     with stop_at_step_end() as stop:
-        return _run(scenario, out_dir, quiet, stop)
+        return _run(scenario, out_dir, quiet, stop, record_format)
 
 
-def _run(scenario: Scenario, out_dir, quiet: bool, stop) -> RunResult:
+def _run(scenario: Scenario, out_dir, quiet: bool, stop, record_format="csv") -> RunResult:
     out_dir = Path(out_dir)
     agents, obstacles = scenario.agents, scenario.obstacles
     controller = FormationController(scenario.params, agents, scenario.formation)
-    recorder = Recorder(out_dir, [f"agent{k}" for k in range(agents.n)])
+    recorder = Recorder(out_dir, [f"agent{k}" for k in range(agents.n)], format=record_format)
     clock = FormationClock()
     q = scenario.initial.copy()
     steps = math.ceil(scenario.duration_s / scenario.step_s - 1e-9)

@@ -1,4 +1,5 @@
-"""Run records: trajectories.csv, obstacles.csv and summary.json, written as the run goes.
+"""Run records: trajectories.csv, obstacles.csv and summary.json, written as the run goes
+(or trajectories.parquet and obstacles.parquet, the same columns: ``Recorder(format=...)``).
 
 Column schema (units in the names; angles in radians, counter-clockwise from +x; positions are
 rectangle centres):
@@ -12,12 +13,16 @@ trajectories.csv: time_s, agent_id, x_m, y_m, heading_rad, length_m, width_m,
     anything farther is at least R_i - r_i - r_max, nu_i - r_i away).
 obstacles.csv: time_s, obstacle_id, kind (rect or circle), x_m, y_m, heading_rad, length_m,
     width_m, radius_m (empty where the kind has none), source.
+
+Numbers are rounded to 9 decimals (as Python's ``round``) and written as the shortest text
+that reads back as that double; non-finite values are empty cells (nulls in Parquet). Each
+step's rows are formatted at once by Arrow (its CSV writer; its Parquet writer).
 """
 
 from __future__ import annotations
 
-import csv
 import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -54,29 +59,214 @@ OBSTACLE_COLUMNS = (
 )
 
 
-def _num(v) -> str:
-    v = float(v)
-    return "" if not np.isfinite(v) else repr(round(v, 9))
+FORMATS = ("csv", "parquet")
+# Parquet: a part file is written when this many rows are waiting, or this long after the last
+PARQUET_PART_ROWS = 1 << 17
+PARQUET_PART_WALL_S = 1.0
+_SPLIT = 134217729.0  # 2**27 + 1, Veltkamp's splitter for float64
+_E9_HI = 1e9 * _SPLIT - (1e9 * _SPLIT - 1e9)
+_E9_LO = 1e9 - _E9_HI
+_EXACT_LIMIT = 2.0**52 / 1e9  # beyond it x * 1e9 is past the integers rint can tell apart
 
 
-def _nums(values) -> list[str]:
-    """_num over an array (the same strings, a list at a time)."""
-    return [repr(round(v, 9)) if v - v == 0 else "" for v in np.asarray(values, float).tolist()]
+def round9(values) -> np.ndarray:
+    """``round(v, 9)`` of each value, exactly as Python's round does (correctly rounded, ties
+    to even), but over an array at once; NaN and infinities pass through.
+
+    np.round(v, 9) rounds v * 1e9 after that product was itself rounded, and so differs from
+    Python's round in the last place about once in 10^5 values: the product's rounding error
+    e is recovered exactly (Dekker's two-product) and decides the cases where the rounded
+    product sits exactly half-way between two integers. k / 1e9 is then the double nearest
+    the decimal k * 10^-9, which is what Python's round returns.
+    """
+    shape = np.shape(values)
+    x = np.asarray(values, dtype=float).reshape(-1)
+    with np.errstate(invalid="ignore", over="ignore"):
+        p = x * 1e9
+        xh = x * _SPLIT - (x * _SPLIT - x)
+        xl = x - xh
+        e = ((xh * _E9_HI - p) + xh * _E9_LO + xl * _E9_HI) + xl * _E9_LO  # p + e = x * 1e9
+        k = np.rint(p)
+        d = p - k
+        k = np.where((d == 0.5) & (e > 0), k + 1, np.where((d == -0.5) & (e < 0), k - 1, k))
+        out = k / 1e9
+    big = ~(np.abs(x) < _EXACT_LIMIT) & np.isfinite(x)
+    if big.any():  # 4500 km from the origin and more: rare, the plain way
+        out[big] = [round(v, 9) for v in x[big].tolist()]
+    nonfinite = ~np.isfinite(x)
+    out[nonfinite] = x[nonfinite]
+    return out.reshape(shape)
+
+
+def _column(rounded):
+    """A float64 Arrow column of rounded values, null where not finite (an empty CSV cell)."""
+    import pyarrow as pa
+
+    finite = np.isfinite(rounded)
+    return pa.array(rounded, mask=None if finite.all() else ~finite)
+
+
+_MODES = ("tracking", "escaping", "yielding")
+
+
+def _modes(mode):
+    """The mode column; the controller's three modes are looked up rather than converted."""
+    import pyarrow as pa
+
+    mode = np.asarray(mode)
+    index = np.full(mode.shape, -1)
+    for k, m in enumerate(_MODES):
+        index[mode == m] = k
+    if (index < 0).any():
+        return _texts(mode.tolist())
+    return pa.array(_MODES, type=pa.string()).take(pa.array(index))
+
+
+def _texts(values):
+    import pyarrow as pa
+
+    return pa.array(list(values), type=pa.string())
+
+
+def _csv_text(column):
+    """A float column as CSV text: Arrow's shortest round-trip form, with ".0" on whole
+    numbers (Arrow writes 3.0 as "3", which a CSV reader would take for an integer column);
+    nulls stay null (empty cells)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    text = pc.cast(column, pa.string())
+    v = column.to_numpy()
+    with np.errstate(invalid="ignore"):
+        whole = (v == np.floor(v)) & (np.abs(v) < 1e16)  # from 1e16 on Arrow writes 1e+16
+    if whole.any():
+        text = pc.if_else(pa.array(whole), pc.binary_join_element_wise(text, ".0", ""), text)
+    return text
+
+
+def _csv_safe(texts) -> bool:
+    """No delimiter, quote or line end in any of the texts: they need no quotes."""
+    return not any(c in t for t in texts for c in ',"\r\n')
+
+
+class _CsvSink:
+    """A CSV file: the header, then each table appended in bulk by Arrow's CSV writer and
+    flushed, so that what was recorded is on disk step by step. Lines end in "\\n"."""
+
+    def __init__(self, path: Path, columns):
+        self.f = open(path, "wb")
+        self.f.write((",".join(columns) + "\n").encode())
+        self.f.flush()
+
+    def write(self, table, quote: bool) -> None:
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+
+        if table.num_rows:
+            cols = [_csv_text(c) if c.type == pa.float64() else c for c in table.columns]
+            # quoting_style "needed" quotes every text cell (Arrow's way); only ids with a
+            # comma, quote or line end need quotes, so the cells are left bare otherwise
+            opts = pacsv.WriteOptions(
+                include_header=False, quoting_style="needed" if quote else "none"
+            )
+            pacsv.write_csv(pa.Table.from_arrays(cols, names=table.column_names), self.f, opts)
+            self.f.flush()
+
+    def close(self) -> None:
+        self.f.close()
+
+
+class _ParquetSink:
+    """A Parquet dataset: a folder NAME.parquet of part files part-00000.parquet, ... (one
+    row group each), read back by pandas, pyarrow, Dask, DuckDB or Polars as one table.
+
+    Rows wait in memory and a part is written whole when PARQUET_PART_ROWS rows wait, when
+    PARQUET_PART_WALL_S has passed since the last part, and at close; a part is written under
+    a hidden name (readers skip names starting with ".") and renamed when complete. A run that
+    is killed keeps every part written before: all but its last second or so of steps.
+    """
+
+    def __init__(self, path: Path, schema):
+        self.dir = path
+        self.dir.mkdir(parents=True, exist_ok=True)
+        for old in self.dir.glob("part-*.parquet"):  # a folder reused for a new run
+            old.unlink()
+        self.schema = schema
+        self.tables: list = []
+        self.rows = 0
+        self.parts = 0
+        self.last = time.monotonic()
+
+    def write(self, table, quote: bool = False) -> None:
+        if table.num_rows:
+            self.tables.append(table)
+            self.rows += table.num_rows
+        if self.rows >= PARQUET_PART_ROWS or time.monotonic() - self.last >= PARQUET_PART_WALL_S:
+            self.flush()
+
+    def flush(self) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        self.last = time.monotonic()
+        if not self.tables and self.parts:
+            return
+        # the first part is written even when empty: a run with no rows still has its schema
+        table = pa.concat_tables(self.tables) if self.tables else self.schema.empty_table()
+        name = f"part-{self.parts:05d}.parquet"
+        tmp = self.dir / f".{name}.tmp"
+        pq.write_table(table, tmp, row_group_size=max(table.num_rows, 1))
+        tmp.replace(self.dir / name)
+        self.parts += 1
+        self.tables, self.rows = [], 0
+
+    def close(self) -> None:
+        self.flush()
+
+
+def _schema(columns):
+    import pyarrow as pa
+
+    return pa.schema([(c, pa.string() if c in _TEXT_COLUMNS else pa.float64()) for c in columns])
+
+
+_TEXT_COLUMNS = {"agent_id", "mode", "obstacle_id", "kind", "source"}
 
 
 class Recorder:
-    """Writes one row per agent (and per obstacle) per recorded step, flushed every step."""
+    """Writes one row per agent (and per obstacle) per recorded step, to disk as it goes.
 
-    def __init__(self, out_dir, agent_ids=()):
+    ``format``: "csv" (trajectories.csv and obstacles.csv, flushed every step) or "parquet"
+    (trajectories.parquet and obstacles.parquet, folders of part files; see _ParquetSink).
+    Every number is rounded to 9 decimals (Python's round) and written as the shortest text
+    that reads back as the same double; non-finite values are empty cells (Parquet: nulls).
+    """
+
+    def __init__(self, out_dir, agent_ids=(), format: str = "csv"):
+        if format not in FORMATS:
+            raise ValueError(f"format: expected one of {', '.join(FORMATS)}, got {format!r}")
         self.out_dir = Path(out_dir)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.agent_ids = list(agent_ids)
-        self._traj_f = open(self.out_dir / "trajectories.csv", "w", newline="")
-        self._obs_f = open(self.out_dir / "obstacles.csv", "w", newline="")
-        self._traj = csv.writer(self._traj_f)
-        self._obs = csv.writer(self._obs_f)
-        self._traj.writerow(TRAJECTORY_COLUMNS)
-        self._obs.writerow(OBSTACLE_COLUMNS)
+        self.format = format
+        self._traj_schema = _schema(TRAJECTORY_COLUMNS)
+        self._obs_schema = _schema(OBSTACLE_COLUMNS)
+        if format == "csv":
+            self._traj = _CsvSink(self.out_dir / "trajectories.csv", TRAJECTORY_COLUMNS)
+            self._obs = _CsvSink(self.out_dir / "obstacles.csv", OBSTACLE_COLUMNS)
+        else:
+            self._traj = _ParquetSink(self.out_dir / "trajectories.parquet", self._traj_schema)
+            self._obs = _ParquetSink(self.out_dir / "obstacles.parquet", self._obs_schema)
+        self._ids_key: list | None = None  # the last step's ids, their column, quoting
+        self._ids_col = None
+        self._ids_quote = False
+
+    def _ids(self, ids):
+        if ids != self._ids_key:
+            self._ids_key = list(ids)
+            self._ids_col = _texts(ids)
+            self._ids_quote = not _csv_safe(ids)
+        return self._ids_col, self._ids_quote
 
     def record(
         self,
@@ -94,30 +284,51 @@ class Recorder:
     ) -> None:
         """One row per agent at time t (``agent_ids``: who they are now, when agents come and
         go; default the ids given at construction), and one per obstacle."""
-        tt = _num(t)
-        ids = self.agent_ids if agent_ids is None else list(agent_ids)
+        import pyarrow as pa
+
+        ids = self.agent_ids if agent_ids is None else agent_ids
         n = len(ids)
-        # one writerows call per file and step: an interrupt lands between steps, not mid-step
-        cols = [_nums(c) for c in (q[:, 0], q[:, 1], q[:, 2], length, width)]
-        cols += [_nums(c) for c in (q_ref[:, 0], q_ref[:, 1], q_ref[:, 2])]
-        cols += [_nums(c) for c in (q_form[:, 0], q_form[:, 1], q_form[:, 2])]
-        rows = zip([tt] * n, ids, *cols, list(mode), _nums(agent_gap), _nums(obstacle_gap))
-        r, c = obstacles.rects, obstacles.circles
-        obs = list(
-            zip(
-                [tt] * len(r), obstacles.rect_ids, ["rect"] * len(r),
-                *(_nums(r[:, k]) for k in range(5)), [""] * len(r), obstacles.rect_sources,
-            )
-        )  # fmt: skip
-        blank = [""] * len(c)
-        obs += zip(
-            [tt] * len(c), obstacles.circle_ids, ["circle"] * len(c), _nums(c[:, 0]),
-            _nums(c[:, 1]), blank, blank, blank, _nums(c[:, 2]), obstacles.circle_sources,
-        )  # fmt: skip
-        self._traj.writerows(rows)
-        self._obs.writerows(obs)
-        self._traj_f.flush()
-        self._obs_f.flush()
+        id_col, quote = self._ids(ids)
+        # the step's numbers as one (15, n) block, rounded at once
+        numbers = np.empty((15, n))
+        numbers[0] = t
+        for k, a in enumerate((q, q_ref, q_form)):
+            numbers[[1, 2, 3, 6, 7, 8, 9, 10, 11][3 * k : 3 * k + 3]] = np.reshape(a, (n, 3)).T
+        numbers[4], numbers[5], numbers[12], numbers[13] = length, width, agent_gap, obstacle_gap
+        cols = [_column(c) for c in round9(numbers)]
+        traj = pa.Table.from_arrays(
+            [cols[0], id_col, *cols[1:12], _modes(mode), cols[12], cols[13]],
+            schema=self._traj_schema,
+        )
+        # one write per file and step: an interrupt lands between steps, not mid-step
+        self._traj.write(traj, quote)
+        self._obs.write(*self._obstacle_table(t, obstacles))
+
+    def _obstacle_table(self, t, obstacles):
+        import pyarrow as pa
+
+        r = np.asarray(obstacles.rects, dtype=float).reshape(-1, 5)
+        c = np.asarray(obstacles.circles, dtype=float).reshape(-1, 3)
+        m, k = len(r), len(c)
+        if m + k == 0:
+            return self._obs_schema.empty_table(), False
+        # rects, then circles: x, y, heading, length, width, radius (NaN where none)
+        values = np.full((m + k, 6), np.nan)
+        values[:m, :5] = r
+        values[m:, :2], values[m:, 5] = c[:, :2], c[:, 2]
+        texts = [
+            list(obstacles.rect_ids) + list(obstacles.circle_ids),
+            ["rect"] * m + ["circle"] * k,
+            list(obstacles.rect_sources) + list(obstacles.circle_sources),
+        ]
+        numbers = round9(np.column_stack([np.full(m + k, t), values]).T)
+        table = pa.Table.from_arrays(
+            [_column(numbers[0]), _texts(texts[0]), _texts(texts[1])]
+            + [_column(v) for v in numbers[1:]]
+            + [_texts(texts[2])],
+            schema=self._obs_schema,
+        )
+        return table, not (_csv_safe(texts[0]) and _csv_safe(texts[2]))
 
     def record_command(self, t, q, agents, cmd, obstacles, agent_ids=None) -> None:
         """:meth:`record` of a controller's Command at (t, q): references, modes and gaps."""
@@ -136,8 +347,8 @@ class Recorder:
         )
 
     def close(self) -> None:
-        self._traj_f.close()
-        self._obs_f.close()
+        self._traj.close()
+        self._obs.close()
 
     def write_summary(self, summary: dict) -> None:
         write_summary(self.out_dir, summary)

@@ -147,22 +147,26 @@ def load_run(source) -> Run:
     if hasattr(source, "out_dir"):
         source = source.out_dir
     path = Path(source)
-    if path.is_dir():
+    # a Parquet table is a folder of part files (recording.Recorder, format "parquet")
+    if path.is_dir() and path.suffix != ".parquet":
         folder, traj = path, path / "trajectories.csv"
+        if not traj.exists() and (path / "trajectories.parquet").exists():
+            traj = path / "trajectories.parquet"
         if not traj.exists():
             raise RunFolderError(f"{path}: not a run folder (no trajectories.csv)")
-    elif path.is_file():
+    elif path.exists():
         folder, traj = path.parent, path
     else:
         raise RunFolderError(f"{path}: no such run folder or CSV file")
-    # the sibling files belong to the run only when the CSV has its schema name
-    own = traj.name == "trajectories.csv"
+    read = _read_parquet if traj.suffix == ".parquet" else _read_csv
+    # the sibling files belong to the run only when the table has its schema name
+    own = traj.stem == "trajectories"
     summary = _read_summary(folder / "summary.json") if own else {}
-    ob_path = folder / "obstacles.csv"
+    ob_path = folder / ("obstacles" + traj.suffix)
     obstacles = None
     if own and ob_path.exists():
-        obstacles = _read_csv(ob_path, OBSTACLE_COLUMNS, allow_empty=True)
-    trajectories = _read_csv(traj, TRAJECTORY_COLUMNS)
+        obstacles = read(ob_path, OBSTACLE_COLUMNS, allow_empty=True)
+    trajectories = read(traj, TRAJECTORY_COLUMNS)
     # absolute, so that the scenario and network files are looked up from where the run is
     return from_frames(trajectories, obstacles, summary, folder.resolve(), traj, ob_path)
 
@@ -192,6 +196,21 @@ def _read_csv(path: Path, columns, allow_empty: bool = False) -> pd.DataFrame:
     except OSError as e:
         raise RunFolderError(f"{path}: cannot read: {e.strerror}") from None
     return _check_columns(df, columns, path, allow_empty)
+
+
+def _read_parquet(path: Path, columns, allow_empty: bool = False) -> pd.DataFrame:
+    """A Parquet table (a file, or a folder of part files as the recorder writes them)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    if path.is_dir() and not any(path.glob("*.parquet")):
+        raise RunFolderError(f"{path}: no Parquet part files (the run recorded none)")
+    try:
+        df = pq.read_table(path).to_pandas()
+    except (pa.ArrowException, OSError) as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise RunFolderError(f"{path}: not a readable Parquet table: {first}") from None
+    return _typed(df, columns, path, allow_empty)
 
 
 def _typed(df: pd.DataFrame, columns, where, allow_empty: bool = False) -> pd.DataFrame:
