@@ -1,6 +1,8 @@
 """Scale benchmark: the controller against ORCA, the SUMO bridge against SUMO's own I/O floor.
 
-    python benchmarks/scale.py [--quick]
+    python benchmarks/scale.py [--quick] [--smoke]
+
+(``--smoke``: tiny N and one repeat, to check that the script runs; tests/test_benchmarks.py.)
 
 One run prints every figure and ratio of the scale issue:
 
@@ -90,7 +92,12 @@ def controller_case(n: int, kernel: str = "auto"):
 
 
 def orca_case(n: int):
-    import pyrvo
+    """ORCA's do_step for the layout, or None where pyrvo is not installed (it is not a test
+    dependency: ``pip install --no-deps pyrvo``; the smoke test goes without it)."""
+    try:
+        import pyrvo
+    except ImportError:
+        return None
 
     xy, _ = layout(n)
     sim = pyrvo.RVOSimulator(DT, 10.0, 10, 2.0, 2.0, float(np.hypot(3.0, 1.0) / 2), 2.0)
@@ -195,56 +202,65 @@ def peak_memory_mb(n: int) -> float:
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="fewer repeats")
+    p.add_argument("--smoke", action="store_true", help="tiny N, one repeat: does it run?")
     p.add_argument("--json", default=None, help="also write the figures to this file")
     a = p.parse_args()
-    rep = 5 if a.quick else 20
+    rep = 1 if a.smoke else 5 if a.quick else 20
+    ns, sumo_ns, mem_n = (
+        ((15, 40), (20,), 200) if a.smoke else ((15, 100, 1000, 5000), (100, 1000), 5000)
+    )
     fig: dict = {}
     print("controller step (one 0.1 s step) vs ORCA do_step, median CPU ms")
     print(f"{'N':>6} {'ours':>9} {'numpy':>9} {'ORCA':>9} {'ours/ORCA':>10} {'sub-steps':>10}")
-    for n in (15, 100, 1000, 5000):
+    for n in ns:
         reps = rep if n < 5000 else max(3, rep // 2)
         ours_fn, state = controller_case(n)
         ours = median_ms(ours_fn, reps)
         numpy_fn, _ = controller_case(n, kernel="numpy")
-        ref = median_ms(numpy_fn, max(3, reps // 2))
-        orca = median_ms(orca_case(n), reps)
+        ref = median_ms(numpy_fn, max(1, min(3, reps), reps // 2))
+        orca_fn = orca_case(n)
+        orca = median_ms(orca_fn, reps) if orca_fn is not None else float("nan")
         sub = state["substeps"] / state["steps"]
         fig[f"controller_ms_{n}"], fig[f"numpy_ms_{n}"], fig[f"orca_ms_{n}"] = ours, ref, orca
         print(f"{n:>6} {ours:>9.3f} {ref:>9.3f} {orca:>9.3f} {ours / orca:>10.2f} {sub:>10.2f}")
-    growth = fig["controller_ms_5000"] / fig["controller_ms_1000"]
-    print(f"controller growth N = 1000 -> 5000: {growth:.2f}x (5x the agents)")
-    fig["growth_1000_5000"] = growth
+    if orca_fn is None:
+        print("(ORCA: pyrvo is not installed; pip install --no-deps pyrvo)")
+    n1, n2 = ns[-2:]
+    growth = fig[f"controller_ms_{n2}"] / fig[f"controller_ms_{n1}"]
+    print(f"controller growth N = {n1} -> {n2}: {growth:.2f}x ({n2 / n1:g}x the agents)")
+    fig[f"growth_{n1}_{n2}"] = growth
 
     print("\nSUMO, off-road vehicles, median CPU ms per step (bridge: Platoon.step, no recording)")
     print(f"{'api':>8} {'read':>13} {'N':>6} {'floor':>9} {'bridge':>9} {'bridge/floor':>13}"
           f" {'+ recording':>12}")  # fmt: skip
-    cases = [("libsumo", "calls", 100), ("libsumo", "subscriptions", 100)]
-    cases += [("libsumo", "calls", 1000), ("libsumo", "subscriptions", 1000)]
-    cases += [("traci", "calls", 100), ("traci", "subscriptions", 100)]
+    cases = [("libsumo", read, n) for n in sumo_ns for read in ("calls", "subscriptions")]
+    cases += [("traci", "calls", sumo_ns[0]), ("traci", "subscriptions", sumo_ns[0])]
     for api, read, n in cases:
         floor, bridge, recorded, close = sumo_cases(n, api, read)
-        r_ = rep if api == "libsumo" else max(3, rep // 4)
+        r_ = rep if api == "libsumo" or a.smoke else max(3, rep // 4)
         try:
             f = median_ms(floor, r_)
             b = median_ms(bridge, r_)
-            r = median_ms(recorded, max(3, r_ // 2))
+            r = median_ms(recorded, max(min(3, r_), r_ // 2))
         finally:
             close()
         key = f"{api}_{read}_{n}"
         fig[f"floor_ms_{key}"], fig[f"bridge_ms_{key}"], fig[f"recorded_ms_{key}"] = f, b, r
         print(f"{api:>8} {read:>13} {n:>6} {f:>9.3f} {b:>9.3f} {b / f:>13.2f} {r:>12.3f}")
     auto = "calls"  # what read="auto" picks with libsumo
-    fig["bridge_ms_1000"] = fig[f"bridge_ms_libsumo_{auto}_1000"]
-    fig["floor_ms_1000"] = fig[f"floor_ms_libsumo_{auto}_1000"]
+    m = sumo_ns[-1]
+    fig[f"bridge_ms_{m}"] = fig[f"bridge_ms_libsumo_{auto}_{m}"]
+    fig[f"floor_ms_{m}"] = fig[f"floor_ms_libsumo_{auto}_{m}"]
 
-    mem = peak_memory_mb(5000)
-    fig["peak_memory_mb_5000"] = mem
-    print(f"\npeak memory, controller at N = 5000 (whole process): {mem:.0f} MB")
+    mem = peak_memory_mb(mem_n)
+    fig[f"peak_memory_mb_{mem_n}"] = mem
+    print(f"\npeak memory, controller at N = {mem_n} (whole process): {mem:.0f} MB")
     print(
-        "\nratios: controller/ORCA at 1000 = "
-        f"{fig['controller_ms_1000'] / fig['orca_ms_1000']:.2f} (goal <= 2); "
-        f"bridge/floor at 1000 = {fig['bridge_ms_1000'] / fig['floor_ms_1000']:.2f} (goal <= 2); "
-        f"growth 1000 -> 5000 = {growth:.2f} (goal <= 6); memory {mem:.0f} MB (goal < 1024)"
+        f"\nratios: controller/ORCA at {n1} = "
+        f"{fig[f'controller_ms_{n1}'] / fig[f'orca_ms_{n1}']:.2f} (goal <= 2); "
+        f"bridge/floor at {m} = {fig[f'bridge_ms_{m}'] / fig[f'floor_ms_{m}']:.2f} (goal <= 2); "
+        f"recorded/floor at {m} = {fig[f'recorded_ms_libsumo_{auto}_{m}'] / fig[f'floor_ms_{m}']:.2f}; "
+        f"growth {n1} -> {n2} = {growth:.2f} (goal <= 6); memory {mem:.0f} MB (goal < 1024)"
     )
     if a.json:
         Path(a.json).write_text(json.dumps(fig, indent=2) + "\n")

@@ -98,12 +98,23 @@ def round9(values) -> np.ndarray:
     return out.reshape(shape)
 
 
-def _column(rounded):
-    """A float64 Arrow column of rounded values, null where not finite (an empty CSV cell)."""
+def _step_table(columns, numbers, texts: dict, as_text: bool):
+    """One step's rows as an Arrow table: ``numbers`` (C, n) are the numeric columns in the
+    schema's order, ``texts`` the text columns by name. The numbers are rounded and converted
+    as one block (a few Arrow calls a step, whatever C): float64 with nulls where not finite,
+    or (``as_text``, for the CSV) their text."""
     import pyarrow as pa
 
-    finite = np.isfinite(rounded)
-    return pa.array(rounded, mask=None if finite.all() else ~finite)
+    c, n = numbers.shape
+    flat = round9(numbers).reshape(-1)
+    finite = np.isfinite(flat)
+    block = pa.array(flat, mask=None if finite.all() else ~finite)
+    if as_text:
+        block = _csv_text(block, flat)
+    parts = iter([block.slice(k * n, n) for k in range(c)])
+    return pa.Table.from_arrays(
+        [texts[name] if name in texts else next(parts) for name in columns], names=list(columns)
+    )
 
 
 _MODES = ("tracking", "escaping", "yielding")
@@ -128,15 +139,14 @@ def _texts(values):
     return pa.array(list(values), type=pa.string())
 
 
-def _csv_text(column):
-    """A float column as CSV text: Arrow's shortest round-trip form, with ".0" on whole
-    numbers (Arrow writes 3.0 as "3", which a CSV reader would take for an integer column);
-    nulls stay null (empty cells)."""
+def _csv_text(column, v):
+    """A float column (values ``v``) as CSV text: Arrow's shortest round-trip form, with ".0"
+    on whole numbers (Arrow writes 3.0 as "3", which a CSV reader would take for an integer
+    column); nulls stay null (empty cells)."""
     import pyarrow as pa
     import pyarrow.compute as pc
 
     text = pc.cast(column, pa.string())
-    v = column.to_numpy()
     with np.errstate(invalid="ignore"):
         whole = (v == np.floor(v)) & (np.abs(v) < 1e16)  # from 1e16 on Arrow writes 1e+16
     if whole.any():
@@ -158,18 +168,18 @@ class _CsvSink:
         self.f.write((",".join(columns) + "\n").encode())
         self.f.flush()
 
+    as_text = True  # the numbers arrive as their text
+
     def write(self, table, quote: bool) -> None:
-        import pyarrow as pa
         import pyarrow.csv as pacsv
 
         if table.num_rows:
-            cols = [_csv_text(c) if c.type == pa.float64() else c for c in table.columns]
             # quoting_style "needed" quotes every text cell (Arrow's way); only ids with a
             # comma, quote or line end need quotes, so the cells are left bare otherwise
             opts = pacsv.WriteOptions(
                 include_header=False, quoting_style="needed" if quote else "none"
             )
-            pacsv.write_csv(pa.Table.from_arrays(cols, names=table.column_names), self.f, opts)
+            pacsv.write_csv(table, self.f, opts)
             self.f.flush()
 
     def close(self) -> None:
@@ -185,6 +195,8 @@ class _ParquetSink:
     a hidden name (readers skip names starting with ".") and renamed when complete. A run that
     is killed keeps every part written before: all but its last second or so of steps.
     """
+
+    as_text = False
 
     def __init__(self, path: Path, schema):
         self.dir = path
@@ -284,28 +296,22 @@ class Recorder:
     ) -> None:
         """One row per agent at time t (``agent_ids``: who they are now, when agents come and
         go; default the ids given at construction), and one per obstacle."""
-        import pyarrow as pa
-
         ids = self.agent_ids if agent_ids is None else agent_ids
         n = len(ids)
         id_col, quote = self._ids(ids)
-        # the step's numbers as one (15, n) block, rounded at once
-        numbers = np.empty((15, n))
+        # the numeric columns in the schema's order: time, pose, size, q_id, q_if, gaps
+        numbers = np.empty((14, n))
         numbers[0] = t
         for k, a in enumerate((q, q_ref, q_form)):
             numbers[[1, 2, 3, 6, 7, 8, 9, 10, 11][3 * k : 3 * k + 3]] = np.reshape(a, (n, 3)).T
         numbers[4], numbers[5], numbers[12], numbers[13] = length, width, agent_gap, obstacle_gap
-        cols = [_column(c) for c in round9(numbers)]
-        traj = pa.Table.from_arrays(
-            [cols[0], id_col, *cols[1:12], _modes(mode), cols[12], cols[13]],
-            schema=self._traj_schema,
-        )
+        texts = {"agent_id": id_col, "mode": _modes(mode)}
+        traj = _step_table(TRAJECTORY_COLUMNS, numbers, texts, self._traj.as_text)
         # one write per file and step: an interrupt lands between steps, not mid-step
         self._traj.write(traj, quote)
         self._obs.write(*self._obstacle_table(t, obstacles))
 
     def _obstacle_table(self, t, obstacles):
-        import pyarrow as pa
 
         r = np.asarray(obstacles.rects, dtype=float).reshape(-1, 5)
         c = np.asarray(obstacles.circles, dtype=float).reshape(-1, 3)
@@ -321,12 +327,13 @@ class Recorder:
             ["rect"] * m + ["circle"] * k,
             list(obstacles.rect_sources) + list(obstacles.circle_sources),
         ]
-        numbers = round9(np.column_stack([np.full(m + k, t), values]).T)
-        table = pa.Table.from_arrays(
-            [_column(numbers[0]), _texts(texts[0]), _texts(texts[1])]
-            + [_column(v) for v in numbers[1:]]
-            + [_texts(texts[2])],
-            schema=self._obs_schema,
+        numbers = np.column_stack([np.full(m + k, t), values]).T
+        names = {"obstacle_id": texts[0], "kind": texts[1], "source": texts[2]}
+        table = _step_table(
+            OBSTACLE_COLUMNS,
+            numbers,
+            {name: _texts(v) for name, v in names.items()},
+            self._obs.as_text,
         )
         return table, not (_csv_safe(texts[0]) and _csv_safe(texts[2]))
 
