@@ -109,7 +109,8 @@ def orca_case(n: int):
 
 
 def sumo_cases(n: int, api: str = "libsumo", read: str = "auto"):
-    """(floor, bridge, bridge with recording, close) step functions over one simulation."""
+    """(floor, bridge, bridge with recording, close) step functions over one simulation; the
+    bridge's Platoon is ``bridge.platoon``."""
     import importlib
     import tempfile
 
@@ -167,6 +168,8 @@ def sumo_cases(n: int, api: str = "libsumo", read: str = "auto"):
     def bridge():
         platoon.step()
         conn.simulationStep()
+
+    bridge.platoon = platoon
 
     tmp = tempfile.TemporaryDirectory()
     recorder = Recorder(tmp.name)
@@ -252,6 +255,7 @@ def main():
     fig[f"bridge_ms_{m}"] = fig[f"bridge_ms_libsumo_{auto}_{m}"]
     fig[f"floor_ms_{m}"] = fig[f"floor_ms_libsumo_{auto}_{m}"]
 
+    recorded = fig[f"recorded_ms_libsumo_{auto}_{m}"]
     mem = peak_memory_mb(mem_n)
     fig[f"peak_memory_mb_{mem_n}"] = mem
     print(f"\npeak memory, controller at N = {mem_n} (whole process): {mem:.0f} MB")
@@ -259,7 +263,7 @@ def main():
         f"\nratios: controller/ORCA at {n1} = "
         f"{fig[f'controller_ms_{n1}'] / fig[f'orca_ms_{n1}']:.2f} (goal <= 2); "
         f"bridge/floor at {m} = {fig[f'bridge_ms_{m}'] / fig[f'floor_ms_{m}']:.2f} (goal <= 2); "
-        f"recorded/floor at {m} = {fig[f'recorded_ms_libsumo_{auto}_{m}'] / fig[f'floor_ms_{m}']:.2f}; "
+        f"recorded/floor at {m} = {recorded / fig[f'floor_ms_{m}']:.2f}; "
         f"growth {n1} -> {n2} = {growth:.2f} (goal <= 6); memory {mem:.0f} MB (goal < 1024)"
     )
     if a.json:

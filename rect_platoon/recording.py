@@ -108,7 +108,7 @@ def _step_table(columns, numbers, texts: dict, as_text: bool):
     c, n = numbers.shape
     flat = round9(numbers).reshape(-1)
     finite = np.isfinite(flat)
-    block = pa.array(flat, mask=None if finite.all() else ~finite)
+    block = _arrow(flat, finite)
     if as_text:
         block = _csv_text(block, flat)
     parts = iter([block.slice(k * n, n) for k in range(c)])
@@ -122,7 +122,6 @@ _MODES = ("tracking", "escaping", "yielding")
 
 def _modes(mode):
     """The mode column; the controller's three modes are looked up rather than converted."""
-    import pyarrow as pa
 
     mode = np.asarray(mode)
     index = np.full(mode.shape, -1)
@@ -130,13 +129,33 @@ def _modes(mode):
         index[mode == m] = k
     if (index < 0).any():
         return _texts(mode.tolist())
-    return pa.array(_MODES, type=pa.string()).take(pa.array(index))
+    return _texts(_MODES).take(_arrow(index.astype(np.int64)))
+
+
+# Arrow arrays are made from their buffers: pa.array imports pandas the first time it is
+# called (0.2-0.4 s), and neither runner imports pandas otherwise.
+def _arrow(values: np.ndarray, valid: np.ndarray | None = None):
+    """A numeric Arrow array over a numpy array's memory; ``valid`` (bool) marks non-nulls."""
+    import pyarrow as pa
+
+    values = np.ascontiguousarray(values)
+    bitmap = None
+    if valid is not None and not valid.all():
+        bitmap = pa.py_buffer(np.packbits(valid, bitorder="little"))
+    kind = pa.from_numpy_dtype(values.dtype)
+    data = np.packbits(values, bitorder="little") if values.dtype == bool else values
+    return pa.Array.from_buffers(kind, len(values), [bitmap, pa.py_buffer(data)])
 
 
 def _texts(values):
+    """A string Arrow array of str values."""
     import pyarrow as pa
 
-    return pa.array(list(values), type=pa.string())
+    data = [str(v).encode() for v in values]
+    offsets = np.zeros(len(data) + 1, dtype=np.int32)
+    np.cumsum([len(b) for b in data], out=offsets[1:])
+    buffers = [None, pa.py_buffer(offsets), pa.py_buffer(b"".join(data))]
+    return pa.Array.from_buffers(pa.string(), len(data), buffers)
 
 
 def _csv_text(column, v):
@@ -150,7 +169,9 @@ def _csv_text(column, v):
     with np.errstate(invalid="ignore"):
         whole = (v == np.floor(v)) & (np.abs(v) < 1e16)  # from 1e16 on Arrow writes 1e+16
     if whole.any():
-        text = pc.if_else(pa.array(whole), pc.binary_join_element_wise(text, ".0", ""), text)
+        dot0, empty = _texts([".0", ""])  # Arrow scalars: a str would import pandas
+        dot0 = pc.binary_join_element_wise(text, dot0, empty)
+        text = pc.if_else(_arrow(whole), dot0, text)
     return text
 
 
