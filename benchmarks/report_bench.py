@@ -1,9 +1,10 @@
 """Wall time of ``rect-platoon report`` on a 15-agent, 35 s run (the paper's line scenario).
 
-    python benchmarks/report_bench.py [--repeat 3] [--keep DIR]
+    python benchmarks/report_bench.py [--repeat 3] [--keep DIR] [--smoke]
 
 The run itself (0.05 s steps, 701 recorded times) is made first and not timed. The command is
-timed as a user meets it: a fresh process, imports included.
+timed as a user meets it: a fresh process, imports included. ``--smoke``: a 2 s run, timed
+once (does it run?).
 """
 
 from __future__ import annotations
@@ -24,13 +25,17 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--keep", default=None, help="make the run in this folder and keep it")
+    ap.add_argument("--smoke", action="store_true", help="a 2 s run, timed once")
     args = ap.parse_args()
+    duration_s = 2.0 if args.smoke else 35.0
+    if args.smoke:
+        args.repeat = 1
     from rect_platoon.kinematic import run
     from rect_platoon.scenario import load
 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(args.keep) if args.keep else Path(tmp) / "run"
-        sc = load(SCENARIO).with_overrides(duration_s=35.0)
+        sc = load(SCENARIO).with_overrides(duration_s=duration_s)
         result = run(sc, out)
         print(
             f"run: {sc.agents.n} agents, {sc.duration_s:g} s at {sc.step_s:g} s steps, "
