@@ -168,10 +168,11 @@ def _csv_text(column, v):
     text = pc.cast(column, pa.string())
     with np.errstate(invalid="ignore"):
         whole = (v == np.floor(v)) & (np.abs(v) < 1e16)  # from 1e16 on Arrow writes 1e+16
-    if whole.any():
+    if whole.any():  # only those cells are joined to ".0" (sizes, often: a few columns)
+        where = np.flatnonzero(whole)
         dot0, empty = _texts([".0", ""])  # Arrow scalars: a str would import pandas
-        dot0 = pc.binary_join_element_wise(text, dot0, empty)
-        text = pc.if_else(_arrow(whole), dot0, text)
+        fixed = pc.binary_join_element_wise(text.take(_arrow(where)), dot0, empty)
+        text = pc.replace_with_mask(text, _arrow(whole), fixed)
     return text
 
 
