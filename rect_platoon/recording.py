@@ -122,7 +122,6 @@ _MODES = ("tracking", "escaping", "yielding")
 
 def _modes(mode):
     """The mode column; the controller's three modes are looked up rather than converted."""
-
     mode = np.asarray(mode)
     index = np.full(mode.shape, -1)
     for k, m in enumerate(_MODES):
@@ -185,12 +184,12 @@ class _CsvSink:
     """A CSV file: the header, then each table appended in bulk by Arrow's CSV writer and
     flushed, so that what was recorded is on disk step by step. Lines end in "\\n"."""
 
+    as_text = True  # the numbers arrive as their text
+
     def __init__(self, path: Path, columns):
         self.f = open(path, "wb")
         self.f.write((",".join(columns) + "\n").encode())
         self.f.flush()
-
-    as_text = True  # the numbers arrive as their text
 
     def write(self, table, quote: bool) -> None:
         import pyarrow.csv as pacsv
@@ -212,19 +211,21 @@ class _ParquetSink:
     """A Parquet dataset: a folder NAME.parquet of part files part-00000.parquet, ... (one
     row group each), read back by pandas, pyarrow, Dask, DuckDB or Polars as one table.
 
-    Rows wait in memory and a part is written whole when PARQUET_PART_ROWS rows wait, when
-    PARQUET_PART_WALL_S has passed since the last part, and at close; a part is written under
-    a hidden name (readers skip names starting with ".") and renamed when complete. A run that
-    is killed keeps every part written before: all but its last second or so of steps.
+    Rows wait in memory and a part is written whole (every row of the steps since the last
+    part) at the end of a step once PARQUET_PART_ROWS rows wait or PARQUET_PART_WALL_S of wall
+    time has passed since the last part, and at close; a part is written under a hidden name
+    (readers skip names starting with ".") and renamed when complete. A run that ends in any
+    way the process survives (its end, Ctrl-C, an exception) closes the recorder and keeps
+    every step; a killed process (SIGKILL, power loss) keeps every part written before, and
+    loses the steps recorded since the last part: at most about one second of wall time.
     """
 
     as_text = False
 
     def __init__(self, path: Path, schema):
         self.dir = path
+        self.clear(path)  # a folder reused for a new run
         self.dir.mkdir(parents=True, exist_ok=True)
-        for old in self.dir.glob("part-*.parquet"):  # a folder reused for a new run
-            old.unlink()
         self.schema = schema
         self.tables: list = []
         self.rows = 0
@@ -257,6 +258,19 @@ class _ParquetSink:
     def close(self) -> None:
         self.flush()
 
+    @staticmethod
+    def clear(path: Path) -> None:
+        """Remove the part files (finished or not) of a table folder, and the folder if that
+        leaves it empty."""
+        if path.is_dir():
+            for old in [*path.glob("part-*.parquet"), *path.glob(".part-*.parquet.tmp")]:
+                old.unlink()
+            if not any(path.iterdir()):
+                path.rmdir()
+
+
+_TEXT_COLUMNS = {"agent_id", "mode", "obstacle_id", "kind", "source"}
+
 
 def _schema(columns):
     import pyarrow as pa
@@ -264,7 +278,15 @@ def _schema(columns):
     return pa.schema([(c, pa.string() if c in _TEXT_COLUMNS else pa.float64()) for c in columns])
 
 
-_TEXT_COLUMNS = {"agent_id", "mode", "obstacle_id", "kind", "source"}
+def _remove_records(out_dir: Path, fmt: str) -> None:
+    """An earlier run's records in ``fmt`` in the folder a new run records into (in the other
+    format): the new run replaces them, as it replaces files of its own format, so that the
+    folder holds one run."""
+    for name in ("trajectories", "obstacles"):
+        if fmt == "csv":
+            (out_dir / f"{name}.csv").unlink(missing_ok=True)
+        else:
+            _ParquetSink.clear(out_dir / f"{name}.parquet")
 
 
 class Recorder:
@@ -285,6 +307,7 @@ class Recorder:
         self.format = format
         self._traj_schema = _schema(TRAJECTORY_COLUMNS)
         self._obs_schema = _schema(OBSTACLE_COLUMNS)
+        _remove_records(self.out_dir, "parquet" if format == "csv" else "csv")
         if format == "csv":
             self._traj = _CsvSink(self.out_dir / "trajectories.csv", TRAJECTORY_COLUMNS)
             self._obs = _CsvSink(self.out_dir / "obstacles.csv", OBSTACLE_COLUMNS)
@@ -334,7 +357,6 @@ class Recorder:
         self._obs.write(*self._obstacle_table(t, obstacles))
 
     def _obstacle_table(self, t, obstacles):
-
         r = np.asarray(obstacles.rects, dtype=float).reshape(-1, 5)
         c = np.asarray(obstacles.circles, dtype=float).reshape(-1, 3)
         m, k = len(r), len(c)

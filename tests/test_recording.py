@@ -205,3 +205,19 @@ def test_every_analysis_command_reads_a_parquet_run(tmp_path):
     table = pd.read_csv(tmp_path / "cmp" / "compare.csv", index_col=0).drop("wall_time_s")
     assert list(table.columns) == ["csv", "parquet"]
     pd.testing.assert_series_equal(table["csv"], table["parquet"], check_names=False)
+
+
+def test_a_folder_recorded_again_in_the_other_format_holds_the_new_run(tmp_path):
+    first = Recorder(tmp_path, [f"v{k}" for k in range(6)])
+    _record_steps(first, 4)
+    first.close()
+    second = Recorder(tmp_path, [f"v{k}" for k in range(6)], format="parquet")
+    _record_steps(second, 2)
+    second.close()
+    assert not (tmp_path / "trajectories.csv").exists()
+    assert load_run(tmp_path).time_s.size == 2
+    third = Recorder(tmp_path, [f"v{k}" for k in range(6)])
+    _record_steps(third, 3)
+    third.close()
+    assert not (tmp_path / "trajectories.parquet").exists()
+    assert load_run(tmp_path).time_s.size == 3
