@@ -319,6 +319,8 @@ class Recorder:
         self._ids_quote = False
 
     def _ids(self, ids):
+        """The id column and whether it needs quotes, made again only when the ids change."""
+        ids = ids if isinstance(ids, list) else list(ids)
         if ids != self._ids_key:
             self._ids_key = list(ids)
             self._ids_col = _texts(ids)
