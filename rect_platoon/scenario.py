@@ -7,7 +7,8 @@ Every parameter of FORMULAS.md is settable; an unknown key, a wrong type or a ba
 ``[agents]`` count, length_m, width_m, comm_range_m, sensing_range_m, max_speed_mps,
 max_turn_rate_radps (each one number, or a list with one per agent: a mixed fleet),
 model ("holonomic", the paper's, or "bicycle", a car) with the bicycle's wheelbase_m,
-max_steer_rad, max_accel_mps2, max_decel_mps2 (numbers or lists) and reverse (true/false),
+max_steer_rad, max_accel_mps2, max_decel_mps2, gear_change_s (numbers or lists) and reverse
+(true/false),
 initial ("paper", "circle" or "explicit"), initial_radius_m (circle),
 poses (explicit: one [x_m, y_m, heading_rad] per agent).
 ``[formation]`` kind and the fields of :class:`rect_platoon.core.formations.Formation`
@@ -88,6 +89,7 @@ _AGENT_KEYS = {
     "max_accel_mps2": PER_AGENT,
     "max_decel_mps2": PER_AGENT,
     "reverse": bool,
+    "gear_change_s": PER_AGENT,
     "initial": str,
     "initial_radius_m": float,
     "poses": list,
@@ -322,6 +324,7 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
             max_accel_mps2=ag.get("max_accel_mps2", np.inf),
             max_decel_mps2=ag.get("max_decel_mps2", np.inf),
             reverse=ag.get("reverse", True),
+            gear_change_s=ag.get("gear_change_s", 0.5),
         )
         agents.check_ranges(params)
     except ValueError as e:

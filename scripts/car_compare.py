@@ -69,6 +69,7 @@ def one(job):
         "curv_max_ratio": float(m["curvature_1pm"].max(initial=0.0)) / limit,
         "reverse_share": m["reversing"] / max(1, m["moving"]),
         "turns_on_spot": m["turns_on_spot"],
+        "direction_changes": m["direction_changes"],
         "wall_s": s["wall_time_s"],
     }
 
@@ -116,6 +117,7 @@ def main(argv=None) -> int:
         curv_max_ratio=("curv_max_ratio", "max"),
         reverse_share=("reverse_share", "mean"),
         turns_on_spot=("turns_on_spot", "sum"),
+        direction_changes=("direction_changes", "median"),
     )
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(table.round(3).to_string())

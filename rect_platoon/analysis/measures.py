@@ -199,8 +199,12 @@ def car_motion(run: Run, wheelbase_m, min_speed_mps: float = 0.5) -> dict:
     turns one way within the interval). **Curvature** is 2 sin(|dphi| / 2) / |d|, a lower
     bound of the largest curvature on the way (Schur's comparison theorem), exact on an arc.
     Intervals where the rear axle moved slower than min_speed_mps are left out of slip and
-    curvature. **Turn on the spot**: the heading changed by more than 0.05 rad while the rear
-    axle moved less than 1 cm. Returns numpy arrays of the moving intervals and counts.
+    curvature, and so are the intervals at a change of direction (the interval's way along
+    the heading has another sign than the one before or after it): a car that stops and backs
+    up within one recorded interval has driven two arcs the records cannot tell apart.
+    **Turn on the spot**: the heading changed by more than 0.05 rad while the rear axle moved
+    less than 1 cm, away from a change of direction. Returns numpy arrays of the measured
+    intervals and counts (``direction_changes`` counts the sign changes).
     """
     wheelbase = np.broadcast_to(np.asarray(wheelbase_m, dtype=float), (run.n_agents,))
     q = run.q
@@ -221,9 +225,20 @@ def car_motion(run: Run, wheelbase_m, min_speed_mps: float = 0.5) -> dict:
         lo, hi = np.minimum(0.0, dphi), np.maximum(0.0, dphi)
         slip = np.maximum(0.0, np.maximum(lo - off0, off0 - hi))
         curvature = 2 * np.sin(np.abs(dphi) / 2) / dist
-    moving = both & (speed > min_speed_mps)
-    on_spot = both & (np.abs(dphi) > 0.05) & (dist < 0.01)
+    sign = np.where(backwards, -1, 1)
+    flip = np.zeros_like(both)
+    change = (sign[1:] != sign[:-1]) & both[1:] & both[:-1] & (dist[1:] > 1e-9) & (dist[:-1] > 1e-9)
+    flip[1:] |= change
+    flip[:-1] |= change
+    moving = both & (speed > min_speed_mps) & ~flip
+    on_spot = both & (np.abs(dphi) > 0.05) & (dist < 0.01) & ~flip
+    # direction changes: sign changes along each agent's moving intervals, standing ones skipped
+    changes = 0
+    for a in range(run.n_agents):
+        s_a = sign[:, a][both[:, a] & (dist[:, a] > 1e-6)]
+        changes += int(np.sum(s_a[1:] != s_a[:-1]))
     return {
+        "direction_changes": changes,
         "slip_rad": slip[moving],
         "curvature_1pm": curvature[moving],
         "reversing": int(np.sum(backwards & moving)),

@@ -114,8 +114,7 @@ class Avoidance:
         self._progress_t = np.zeros(n)
         self._last_rho = np.ones(n)
         self._obstacle_index: dict = {}
-        self._queue_until = np.full(n, -np.inf)  # cars queueing behind a neighbour, until
-        self._t = 0.0
+
 
     def remapped(self, old_of_new, length_m, width_m, car=None) -> "Avoidance":
         """The bookkeeping for a new set of agents: ``old_of_new[a]`` is new agent a's index
@@ -146,8 +145,6 @@ class Avoidance:
             new._progress_dist[a] = self._progress_dist[o]
             new._progress_t[a] = self._progress_t[o]
             new._last_rho[a] = self._last_rho[o]
-            new._queue_until[a] = self._queue_until[o]
-        new._t = self._t
         return new
 
     # ----- the objects an agent can engage ------------------------------------------------
@@ -207,8 +204,6 @@ class Avoidance:
         # the paper's own runs; the escape walk and the yielding of Algorithm 1 break the
         # deadlocks the potential cannot (head-on, swaps, neighbours turning into each other).
         self.goal = goal
-        self._t = t
-        close_higher = {i for i, j in close_pairs if j < i}
         # obstacles are known by (source, id), not by index: a co-simulation gathers a
         # different list every step, and an engagement must follow the same object
         keys = {RECT: obstacles.rect_keys, CIRCLE: obstacles.circle_keys}
@@ -274,13 +269,7 @@ class Avoidance:
             # stopping on it, a taut string round o.
             dist = float(np.hypot(*(q[i, :2] - self.target[i])))
             stalled = self._stalled(i, t, dist, key, e.waypoint)
-            if stalled and self.car[i] and i in close_higher:
-                # Choice (cars): stalled beside a higher-priority neighbour (two cars at the
-                # mouth of a gap that fits one), the lower-priority car queues: it stands for
-                # stall_time_s and lets the other go first, instead of walking on.
-                self._queue_until[i] = t + self.params.stall_time_s
-                stalled = False
-            elif stalled and self.car[i] and agents.reverse[i] and e.room is None:
+            if stalled and self.car[i] and agents.reverse[i] and e.room is None:
                 # Choice (cars): stalled on the way to a waypoint (no room to turn towards it),
                 # a car that may reverse first backs up a car length straight behind it, then
                 # drives on to the same waypoint (a three-point turn); the walk goes on only
@@ -516,7 +505,7 @@ class Avoidance:
         yielding = escaped_by_higher
         if self.params.yield_rule == "paper":
             yielding &= involved < 2
-        yielding |= self._queue_until > self._t
+
         rho[yielding] = 0.0
         self._last_rho = rho
         mode = np.full(n, TRACKING, dtype=object)

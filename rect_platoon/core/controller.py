@@ -83,6 +83,8 @@ class FormationController:
         self._car = agents.car
         self.speed_mps = np.zeros(agents.n)  # car-like agents' rear-axle speeds (signed)
         self._parking = np.zeros(agents.n, dtype=int)  # cars parking: 1 driving in, 2 backing
+        self._gear = np.zeros(agents.n)  # +1 forwards, -1 reverse, 0 not yet moved
+        self._stood_since = np.full(agents.n, -np.inf)  # when each car last came to a stop
 
     def agent_pairs(self, q):
         """The pairs (i < j, in lexicographic order) where one sees the other: centres within
@@ -121,7 +123,8 @@ class FormationController:
         )
         old_of_new = np.asarray(old_of_new, dtype=int)
         kept = old_of_new >= 0
-        new.speed_mps[kept] = self.speed_mps[old_of_new[kept]]
+        for name in ("speed_mps", "_gear", "_stood_since", "_parking"):
+            getattr(new, name)[kept] = getattr(self, name)[old_of_new[kept]]
         return new
 
     # ----- the law --------------------------------------------------------------------------
@@ -289,7 +292,7 @@ class FormationController:
                 dq[over] *= (np.maximum(bound[over], 0.0) / s[over])[:, None]
             if car.any():
                 dq[car] = 0.0
-                q[car] = self._car_motion(q[car], h, v_want, kappa, bound[car])
+                q[car] = self._car_motion(t, q[car], h, v_want, kappa, bound[car])
             q += dq
             t += h
             substeps += 1
@@ -339,14 +342,21 @@ class FormationController:
         turn_cap = ag.max_turn_rate_radps[car] / np.maximum(np.abs(v), 1e-12)
         return v, np.clip(kappa, -turn_cap, turn_cap)
 
-    def _car_motion(self, q_car, h, v_want, kappa, bound):
+    def _car_motion(self, t, q_car, h, v_want, kappa, bound):
         """Move the car-like agents along their arcs for a sub-step of length h.
 
-        The speed changes within the vehicle's accel and decel limits; the guard then holds
-        the swept bound S (core/vehicle.py) within f g_i / 2: where it would not, the distance
-        is cut to fit (a braking the guard forces, beyond decel if it must: safety first)."""
+        The speed changes within the vehicle's accel and decel limits; a car changes its
+        direction only after standing still for ``gear_change_s`` (a gear change: without
+        it, a car with no accel limit could shuttle back and forth within a step). The guard
+        then holds the swept bound S (core/vehicle.py) within f g_i / 2: where it would not,
+        the distance is cut to fit (a braking the guard forces, beyond decel if it must:
+        safety first)."""
         ag, car = self.agents, self._car
         v0 = self.speed_mps[car]
+        gear = self._gear[car]
+        turning_about = (np.sign(v_want) != gear) & (v_want != 0) & (gear != 0)
+        waiting = turning_about & (v0 == 0) & (t - self._stood_since[car] < ag.gear_change_s[car])
+        v_want = np.where(waiting, 0.0, v_want)
         v1 = limited_speed(
             v0, v_want, h, ag.max_speed_mps[car], ag.max_accel_mps2[car], ag.max_decel_mps2[car]
         )
@@ -359,6 +369,10 @@ class FormationController:
             dist[over] *= bound[over] / sweep[over]
             v1[over] = dist[over] / h
         self.speed_mps[car] = v1
+        stopped = (v1 == 0) & (v0 != 0)
+        self._stood_since[np.flatnonzero(car)[stopped]] = t + h
+        moved = dist != 0
+        self._gear[np.flatnonzero(car)[moved]] = np.sign(dist[moved])
         return arc_motion(q_car, dist, kappa, wheelbase)
 
     def _displacement(self, t, h, q, cmd: Command, gain):

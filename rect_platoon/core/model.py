@@ -153,6 +153,7 @@ class Agents:
     max_accel_mps2: np.ndarray = field(default=np.inf)
     max_decel_mps2: np.ndarray = field(default=np.inf)
     reverse: np.ndarray = field(default=True)
+    gear_change_s: np.ndarray = field(default=0.5)
 
     def __post_init__(self):
         n = np.asarray(self.length_m).size
@@ -169,6 +170,10 @@ class Agents:
         ):
             object.__setattr__(self, name, _per_agent(name, getattr(self, name), n))
             _positive(name, getattr(self, name))
+        object.__setattr__(self, "gear_change_s", _per_agent("gear_change_s", self.gear_change_s, n))
+        _positive("gear_change_s", self.gear_change_s, strict=False)
+        if not np.all(np.isfinite(self.gear_change_s)):
+            raise ValueError(f"gear_change_s: expected finite times, got {self.gear_change_s}")
         for name in ("length_m", "width_m", "comm_range_m", "sensing_range_m"):
             if not np.all(np.isfinite(getattr(self, name))):
                 raise ValueError(f"{name}: expected finite numbers, got {getattr(self, name)}")
