@@ -2,14 +2,17 @@
 
 ``run SCENARIO [--out DIR] [--seed N] [--duration S] [--step S] [--no-plots]`` runs a scenario;
 the others read run folders (or trajectories CSVs). The CLI only parses arguments and calls
-the library. Bad input is one line on stderr and exit code 2; an interrupted run keeps what it
-recorded and exits with 130.
+the library. Bad input is one line on stderr and exit code 2. A run that does not complete
+keeps every whole step it recorded and says how it ended in summary.json (``status``): Ctrl-C
+exits with 130, SIGTERM with 143, an error mid-run (SUMO dying or not answering within
+``--sumo-timeout`` included) with one line on stderr and exit code 1.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -29,6 +32,14 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--no-plots", action="store_true", help="do not write the figures")
     r.add_argument(
         "--gui", action="store_true", help="SUMO scenarios: run in sumo-gui (through traci)"
+    )
+    r.add_argument(
+        "--sumo-timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help="SUMO scenarios: fail the run when SUMO does not answer in S s "
+        "(default: sumo.timeout_s, 60)",
     )
 
     pl = sub.add_parser("plot", help="write a run's figures (PNG)")
@@ -178,24 +189,42 @@ def main(argv=None) -> int:
         return _analyse(args)
     try:
         scenario = load(args.scenario)
-        for name, value in (("--duration", args.duration), ("--step", args.step)):
+        for name, value in (
+            ("--duration", args.duration),
+            ("--step", args.step),
+            ("--sumo-timeout", args.sumo_timeout),
+        ):
             if value is not None and not value > 0:
                 raise ScenarioError(f"{name}: expected a positive number of seconds, got {value}")
+        if args.sumo_timeout is not None and not math.isfinite(args.sumo_timeout):
+            raise ScenarioError(
+                f"--sumo-timeout: expected a finite number of seconds, got {args.sumo_timeout}"
+            )
         scenario = scenario.with_overrides(args.seed, args.duration, args.step)
     except ScenarioError as e:
         print(f"rect-platoon: {e}", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else Path("runs") / scenario.name
+    from .outcome import RunFailed
+    from .progress import Terminated
     from .runner import run
     from .sumo_bridge import SumoError  # libsumo itself is imported only when SUMO starts
 
     if scenario.sumo is not None and args.gui:
         scenario.sumo["api"] = "traci-gui"
+    if scenario.sumo is not None and args.sumo_timeout is not None:
+        scenario.sumo["timeout_s"] = args.sumo_timeout
     try:
         result = run(scenario, out, quiet=args.quiet)
     except SumoError as e:
         print(f"rect-platoon: {scenario.path}: {e}", file=sys.stderr)
         return 2
+    except RunFailed as e:
+        print(f"rect-platoon: {scenario.path}: {e}; the whole steps are in {out}", file=sys.stderr)
+        return 1
+    except Terminated:
+        print(f"rect-platoon: terminated; what was recorded is in {out}", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print(f"rect-platoon: interrupted; what was recorded is in {out}", file=sys.stderr)
         return 130

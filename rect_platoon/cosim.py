@@ -13,18 +13,23 @@ import time
 from pathlib import Path
 
 from .kinematic import RunResult
+from .outcome import COMPLETED, FAILED, UNFINISHED, finish, one_line, reraise, status_of
 from .progress import Progress, stop_at_step_end
 from .recording import Recorder, write_summary
 from .scenario import Scenario
 from .sumo_bridge import (
     Platoon,
+    StepWatchdog,
     SumoError,
+    abandon,
     path_formation_for,
     read_poses,
     start,
+    sumo_failure,
     write_poses,
 )
 
+DEFAULT_TIMEOUT_S = 60.0  # how long SUMO may take to answer (sumo.timeout_s, --sumo-timeout)
 DEPART_TIMEOUT_S = 60.0  # how long the agents may take to depart before the run gives up
 # collisions are reported and counted (physical overlap only, junctions too), never resolved
 COLLISION_ARGS = (
@@ -133,16 +138,30 @@ def _check_in_route_files(ids, route_files) -> None:
 def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
     """Run a SUMO scenario headless; the records are written as the run goes.
 
-    Raises :class:`SumoError` if SUMO cannot start or the agents cannot depart. An interrupt
-    stops the run cleanly (summary ``"interrupted": true``) and is raised again.
+    Raises :class:`SumoError` if SUMO cannot start or the agents cannot depart. Once the
+    agents run, every ending is recorded in summary.json (``status``, ``error``; see
+    :mod:`rect_platoon.outcome`) with every whole step kept: Ctrl-C and SIGTERM stop the run
+    after the step they come in and are raised again (KeyboardInterrupt,
+    :class:`~rect_platoon.progress.Terminated`); an error mid-run, SUMO's process exiting
+    or SUMO not answering within ``sumo.timeout_s`` raises
+    :class:`~rect_platoon.outcome.RunFailed` with the one-line reason. Under traci the
+    timeout is the socket's; under libsumo a :class:`StepWatchdog` ends the process (exit
+    code 1, the summary written before the loop says the run did not finish).
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     s = scenario.sumo
-    conn = start(sumo_args(scenario, out_dir), api=s["api"])
+    timeout_s = s.get("timeout_s", DEFAULT_TIMEOUT_S)
+    conn = start(
+        sumo_args(scenario, out_dir),
+        api=s["api"],
+        timeout_s=timeout_s if s["api"] != "libsumo" else None,
+    )
     recorder = None
     platoon = None
-    interrupted = False
+    watchdog = None
+    status, error, sumo_gone = COMPLETED, None, False
+    whole, t_whole = 0, 0.0  # the steps recorded whole, and the time of the last
     wall0 = time.perf_counter()
     progress = Progress(scenario.duration_s, quiet, label=f"run {scenario.name}")
     try:
@@ -194,33 +213,67 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
             log=log,
         )
         steps = math.ceil(scenario.duration_s / scenario.step_s - 1e-9)
+        # what a process that dies before the end leaves: a summary that says it did not finish
+        write_summary(out_dir, finish(_summary(scenario, platoon, wall0), FAILED, UNFINISHED))
+        if s["api"] == "libsumo":
+            watchdog = StepWatchdog(timeout_s, out_dir / "watchdog.txt")
         with stop_at_step_end() as stop:
             for k in range(steps + 1):
                 platoon.step()  # reads, records and controls at the time SUMO is at now
+                whole, t_whole = k + 1, platoon.t
+                if watchdog is not None:
+                    watchdog.beat()
                 progress.show(platoon.t)
                 if stop.requested:
-                    raise KeyboardInterrupt
+                    stop.raise_stop()
                 if k < steps:
                     conn.simulationStep()
-    except KeyboardInterrupt:
-        interrupted = True
+    except KeyboardInterrupt as e:
+        status = status_of(e)
+    except Exception as e:
+        if platoon is None:  # starting: SumoError (exit 2) and the like, no run to record
+            status = FAILED
+            raise
+        said = sumo_failure(conn, e, timeout_s)
+        reason, sumo_gone = said if said is not None else (one_line(e), False)
+        status = FAILED
+        error = f"failed after {whole} whole steps (t = {t_whole:g} s): {reason}"
     finally:
+        if watchdog is not None:
+            watchdog.stop()
         progress.done()
         if recorder is not None:
             recorder.close()
-        summary = {
-            "scenario": scenario.name,
-            "scenario_file": scenario.path,
-            "net_file": s["net_file"],
-            "seed": scenario.seed,
-            "step_s": scenario.step_s,
-            "duration_s": scenario.duration_s,
-            "wall_time_s": time.perf_counter() - wall0,
-            "interrupted": interrupted,
-        }
+        summary = _summary(scenario, platoon, wall0)
+        if platoon is not None and status != COMPLETED:
+            summary["steps"], summary["end_time_s"] = whole, t_whole
+        summary = finish(summary, status, error)
         if platoon is not None:
-            summary.update(platoon.summary())
-            summary["n_agents"] = scenario.agents.n
+            write_summary(out_dir, summary)
+        _close(conn, platoon, sumo_gone)
+    reraise(status, error, out_dir, summary)
+    return RunResult(out_dir, summary)
+
+
+def _summary(scenario: Scenario, platoon, wall0: float) -> dict:
+    summary = {
+        "scenario": scenario.name,
+        "scenario_file": scenario.path,
+        "net_file": scenario.sumo["net_file"],
+        "seed": scenario.seed,
+        "step_s": scenario.step_s,
+        "duration_s": scenario.duration_s,
+        "wall_time_s": time.perf_counter() - wall0,
+    }
+    if platoon is not None:
+        summary.update(platoon.summary())
+        summary["n_agents"] = scenario.agents.n
+    return summary
+
+
+def _close(conn, platoon, sumo_gone: bool) -> None:
+    """Close SUMO; one that died or stopped answering is abandoned (killed) instead."""
+    if not sumo_gone:
         try:
             if platoon is not None:
                 platoon.close()  # see Platoon.close: closing with off-road vehicles
@@ -229,10 +282,7 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
                     conn.vehicle.remove(vid)
                 conn.simulationStep()
             conn.close()
+            return
         except Exception:  # noqa: BLE001 - SUMO may already be gone; the records are kept
             pass
-        if platoon is not None:
-            write_summary(out_dir, summary)
-    if interrupted:
-        raise KeyboardInterrupt
-    return RunResult(out_dir, summary)
+    abandon(conn)

@@ -11,8 +11,17 @@ import numpy as np
 
 from .core.controller import FormationController
 from .metrics import FormationClock, formation_errors
+from .outcome import (
+    COMPLETED,
+    FAILED,
+    UNFINISHED,
+    finish,
+    one_line,
+    reraise,
+    status_of,
+)
 from .progress import Progress, stop_at_step_end
-from .recording import Recorder
+from .recording import Recorder, write_summary
 from .scenario import Scenario
 
 
@@ -27,9 +36,12 @@ class RunResult:
 def run(scenario: Scenario, out_dir, quiet: bool = True) -> RunResult:
     """Run a scenario headless; trajectories and obstacles are written as the run goes.
 
-    An interrupt (Ctrl-C) stops the run cleanly: what was recorded stays, summary.json says
-    ``"interrupted": true``, and the KeyboardInterrupt is raised again for the caller. The
-    first Ctrl-C stops it after the step it is in (a second one at once).
+    However the run ends, every whole step recorded stays and summary.json says how it ended
+    (``status``, ``error``; see :mod:`rect_platoon.outcome`). Ctrl-C or SIGTERM stops the run
+    after the step it is in (a second one at once): ``"status": "interrupted"`` or
+    ``"terminated"``, and KeyboardInterrupt (or :class:`~rect_platoon.progress.Terminated`) is
+    raised again for the caller. An error mid-run ends it as ``"failed"`` and raises
+    :class:`~rect_platoon.outcome.RunFailed` with the one-line reason.
     """
     with stop_at_step_end() as stop:
         return _run(scenario, out_dir, quiet, stop)
@@ -47,10 +59,9 @@ def _run(scenario: Scenario, out_dir, quiet: bool, stop) -> RunResult:
     progress = Progress(scenario.duration_s, quiet, label=f"run {scenario.name}")
     min_agent, min_obstacle = np.inf, np.inf
     substeps = 0
-    interrupted = False
+    status, error = COMPLETED, None
     t = 0.0
-    cmd = controller.command(0.0, q, obstacles)
-    done = 0
+    done = 0  # whole steps: stepped, and recorded where recording is due
 
     def observe(t, q, cmd, force=False):
         nonlocal min_agent, min_obstacle
@@ -61,28 +72,8 @@ def _run(scenario: Scenario, out_dir, quiet: bool, stop) -> RunResult:
         if force or done % scenario.record_every == 0:
             recorder.record_command(t, q, agents, cmd, obstacles)
 
-    try:
-        observe(t, q, cmd, force=True)
-        for done in range(1, steps + 1):
-            dt = min(scenario.step_s, scenario.duration_s - t)
-            q, _, ns = controller.step(t, q, dt, obstacles)
-            obstacles = obstacles.advanced(dt)
-            substeps += ns
-            t = done * scenario.step_s if done < steps else scenario.duration_s
-            # the record at time t shows the pose at t against the references at t
-            cmd = controller.command(t, q, obstacles)
-            observe(t, q, cmd, force=done == steps)
-            progress.show(t)
-            if stop.requested:
-                raise KeyboardInterrupt
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        progress.done()
-        recorder.close()
-        q_form, _ = scenario.formation.reference(t)
-        pos, head = formation_errors(q, q_form)
-        summary = {
+    def summary():
+        s = {
             "scenario": scenario.name,
             "scenario_file": scenario.path,
             "backend": "kinematic",
@@ -96,16 +87,50 @@ def _run(scenario: Scenario, out_dir, quiet: bool, stop) -> RunResult:
             "formation_time_s": clock.formed_since,
             "min_agent_gap_m": _finite(min_agent),
             "min_obstacle_gap_m": _finite(min_obstacle),
-            "final_max_position_error_m": float(pos.max()),
-            "final_max_heading_error_rad": float(head.max()),
-            "final_position_errors_m": [float(v) for v in pos],
+            "final_max_position_error_m": None,
+            "final_max_heading_error_rad": None,
+            "final_position_errors_m": None,
             "wall_time_s": time.perf_counter() - wall0,
-            "interrupted": interrupted,
         }
-        recorder.write_summary(summary)
-    if interrupted:
-        raise KeyboardInterrupt
-    return RunResult(out_dir, summary)
+        try:  # the errors at the last whole step; a run that failed may not have them
+            q_form, _ = scenario.formation.reference(t)
+            pos, head = formation_errors(q, q_form)
+            s["final_max_position_error_m"] = float(pos.max())
+            s["final_max_heading_error_rad"] = float(head.max())
+            s["final_position_errors_m"] = [float(v) for v in pos]
+        except Exception:  # noqa: BLE001 - recorded as null; the run's error says why
+            pass
+        return s
+
+    # what a process that dies before the end leaves: a summary that says it did not finish
+    write_summary(out_dir, finish(summary(), FAILED, UNFINISHED))
+    try:
+        cmd = controller.command(0.0, q, obstacles)
+        observe(t, q, cmd, force=True)
+        for k in range(1, steps + 1):
+            dt = min(scenario.step_s, scenario.duration_s - t)
+            q_new, _, ns = controller.step(t, q, dt, obstacles)
+            obstacles_new = obstacles.advanced(dt)
+            t_new = k * scenario.step_s if k < steps else scenario.duration_s
+            # the record at time t shows the pose at t against the references at t
+            cmd = controller.command(t_new, q_new, obstacles_new)
+            done, q, obstacles, t = k, q_new, obstacles_new, t_new
+            substeps += ns
+            observe(t, q, cmd, force=done == steps)
+            progress.show(t)
+            if stop.requested:
+                stop.raise_stop()
+    except KeyboardInterrupt as e:  # Ctrl-C or SIGTERM: recorded, then raised again
+        status = status_of(e)
+    except Exception as e:  # noqa: BLE001 - any error mid-run: recorded, then RunFailed
+        status, error = FAILED, f"failed after {done} whole steps (t = {t:g} s): {one_line(e)}"
+    finally:
+        progress.done()
+        recorder.close()
+        result = finish(summary(), status, error)
+        recorder.write_summary(result)
+    reraise(status, error, out_dir, result)
+    return RunResult(out_dir, result)
 
 
 def _finite(v: float):

@@ -56,38 +56,55 @@ class Progress:
             self.stream.flush()
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (a job scheduler, ``timeout``, ``kill``) stopped the run: it ends like Ctrl-C,
+    after a whole step, and the command line exits with 143 (128 + SIGTERM)."""
+
+
 class StopRequest:
-    """Set by the first Ctrl-C inside :func:`stop_at_step_end`."""
+    """Set by the first Ctrl-C or SIGTERM inside :func:`stop_at_step_end`.
+
+    ``requested`` is what the run checks after each step; :meth:`raise_stop` raises
+    KeyboardInterrupt for a Ctrl-C and :class:`Terminated` for a SIGTERM.
+    """
 
     requested = False
+    signal: int | None = None
+
+    def raise_stop(self):
+        if self.signal == signal.SIGTERM:
+            raise Terminated
+        raise KeyboardInterrupt
 
 
 @contextmanager
 def stop_at_step_end():
-    """Ctrl-C during a long run stops it between two steps, not inside one.
+    """Ctrl-C or SIGTERM during a long run stops it between two steps, not inside one.
 
-    The first SIGINT only sets ``requested``; the run checks it after each whole step and stops
-    there (raising KeyboardInterrupt itself), so what it recorded ends on a whole step. A
+    The first SIGINT (or SIGTERM) only sets ``requested``; the run checks it after each whole
+    step and stops there (``stop.raise_stop()``), so what it recorded ends on a whole step. A
     KeyboardInterrupt raised asynchronously can also land where Python swallows it (a
     finaliser: "Exception ignored in"), and the run would then go on to the end. A second
-    Ctrl-C interrupts at once. Installed only in the main thread and only over Python's default
-    handler: a caller's own SIGINT handling is left alone.
+    signal interrupts at once. Installed only in the main thread and only over Python's
+    default handlers (SIGINT: ``default_int_handler``, SIGTERM: ``SIG_DFL``): a caller's own
+    handling is left alone.
     """
     stop = StopRequest()
-    if (
-        threading.current_thread() is not threading.main_thread()
-        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
-    ):
+    if threading.current_thread() is not threading.main_thread():
         yield stop
         return
+    defaults = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: signal.SIG_DFL}
+    ours = [s for s, h in defaults.items() if signal.getsignal(s) is h]
 
     def handler(signum, frame):
         if stop.requested:
-            raise KeyboardInterrupt
-        stop.requested = True
+            raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
+        stop.requested, stop.signal = True, signum
 
-    signal.signal(signal.SIGINT, handler)
+    for s in ours:
+        signal.signal(s, handler)
     try:
         yield stop
     finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        for s in ours:
+            signal.signal(s, defaults[s])

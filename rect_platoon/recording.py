@@ -143,8 +143,32 @@ class Recorder:
         write_summary(self.out_dir, summary)
 
 
+def json_safe(value):
+    """``value`` as strict JSON can hold it: NaN and infinities become None (null), numpy
+    scalars and arrays become Python numbers and lists, tuples become lists; anything else
+    that JSON has no type for becomes its ``str``."""
+    if isinstance(value, dict):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [json_safe(v) for v in value]
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if np.isfinite(v) else None
+    return str(value)
+
+
 def write_summary(out_dir, summary: dict) -> None:
-    """summary.json, written whole or not at all (a temporary file, then a rename)."""
+    """summary.json, written whole or not at all (a temporary file, then a rename).
+
+    Always strict JSON (``allow_nan=False``): a non-finite number is written as null.
+    """
+    text = json.dumps(json_safe(summary), indent=2, sort_keys=True, allow_nan=False)
     tmp = Path(out_dir) / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
+    tmp.write_text(text + "\n")
     tmp.replace(Path(out_dir) / "summary.json")

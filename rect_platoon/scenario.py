@@ -23,6 +23,7 @@ key (this file wins; an ``[[obstacles]]`` list here replaces the base's).
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -64,6 +65,7 @@ SUMO_KEYS = {
     "path_lane_index": int,  # the lane the road-following path runs along
     "polygon_obstacles": bool,  # SUMO's polygons are obstacles (default true)
     "fcd_output": bool,  # write SUMO's FCD output (fcd.xml) into the run folder
+    "timeout_s": float,  # a SUMO that does not answer in this long fails the run (default 60)
 }
 
 
@@ -410,6 +412,7 @@ def _sumo(path, table) -> dict:
         "path_lane_index": 0,
         "polygon_obstacles": True,
         "fcd_output": False,
+        "timeout_s": 60.0,
         **t,
     }
     if "net_file" not in t:
@@ -439,6 +442,11 @@ def _sumo(path, table) -> dict:
         raise ScenarioError(f"{path}: sumo.route: expected exactly one of route, route_edges")
     if out["depart_spacing_m"] <= 0:
         raise ScenarioError(f"{path}: sumo.depart_spacing_m: expected a positive distance")
+    if not (math.isfinite(out["timeout_s"]) and out["timeout_s"] > 0):
+        raise ScenarioError(
+            f"{path}: sumo.timeout_s: expected a positive finite number of seconds, "
+            f"got {out['timeout_s']}"
+        )
     return out
 
 

@@ -16,6 +16,7 @@ import math
 import shutil
 import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import shapely
@@ -126,11 +127,13 @@ def rectangle_of_polygon(shape_xy) -> tuple[float, float, float, float, float] |
 
 # ----- starting SUMO -----------------------------------------------------------------------------
 def sumo_binary(gui: bool = False) -> str:
-    """The path of ``sumo`` (or ``sumo-gui``): on PATH, or in the eclipse-sumo wheel."""
+    """The path of ``sumo`` (or ``sumo-gui``): the eclipse-sumo wheel's binary, else on PATH.
+
+    The wheel's binary comes first: the ``sumo`` the wheel puts on PATH is a Python script
+    that runs it as a child, so traci's process would be that script, not SUMO (killing or
+    stopping it, or asking whether it exited, would miss SUMO itself).
+    """
     name = "sumo-gui" if gui else "sumo"
-    found = shutil.which(name)
-    if found:
-        return found
     try:
         import sumo  # the eclipse-sumo wheel
 
@@ -139,15 +142,24 @@ def sumo_binary(gui: bool = False) -> str:
             return path
     except ImportError:
         pass
+    found = shutil.which(name)
+    if found:
+        return found
     raise SumoError(f"{name}: SUMO binary not found (pip install eclipse-sumo)")
 
 
-def start(args, api: str = "libsumo", label: str | None = None):
+TRACI_LABEL = "rect_platoon"  # the traci connection's label when the caller names none
+
+
+def start(args, api: str = "libsumo", label: str | None = None, timeout_s: float | None = None):
     """Start SUMO with command-line ``args`` (without the binary); returns the connection.
 
     ``api`` is "libsumo" (in-process, one simulation per process) or "traci" (a socket; the
     only way to drive sumo-gui). A failure (bad network, bad option) is a :class:`SumoError`
-    carrying SUMO's own first error line.
+    carrying SUMO's own first error line. ``timeout_s`` (traci only) is how long a call may
+    wait for SUMO's answer once connected: a SUMO that stops answering (stopped, deadlocked)
+    then raises traci's FatalTraCIError instead of blocking for ever. libsumo runs in this
+    process and has no such timeout (see :class:`StepWatchdog`).
     """
     binary = sumo_binary(gui=api == "traci-gui")
     _preflight(sumo_binary(), args)
@@ -161,13 +173,124 @@ def start(args, api: str = "libsumo", label: str | None = None):
         if api == "libsumo":
             conn.start([binary, *args])
         else:
-            conn.start([binary, *args], label=label or "rect_platoon")
+            conn.start([binary, *args], label=label or TRACI_LABEL)
+            if timeout_s is not None:
+                # traci has no option for it; its socket is the connection's own attribute
+                conn.getConnection(label or TRACI_LABEL)._socket.settimeout(timeout_s)
             if label:
                 conn = conn.getConnection(label)
     except Exception as e:  # SUMO reports a bad network or option as a generic error
         message = str(e).strip().splitlines()
         raise SumoError(message[0] if message else f"SUMO did not start: {type(e).__name__}")
     return conn
+
+
+def _traci_connection(conn):
+    """The traci Connection object behind ``conn`` (the module or a connection); None for
+    libsumo or a connection traci no longer knows."""
+    traci = sys.modules.get("traci")
+    if traci is None or conn is sys.modules.get("libsumo"):
+        return None
+    if conn is traci:
+        try:
+            return traci.getConnection(TRACI_LABEL)
+        except traci.TraCIException:
+            return None
+    return conn if hasattr(conn, "_process") else None
+
+
+def sumo_failure(conn, e: BaseException, timeout_s: float | None) -> tuple[str, bool] | None:
+    """What an exception mid-run says about SUMO: a one-line reason (its process exited, and
+    how; it did not answer within ``timeout_s``; or SUMO's own message) and whether SUMO is
+    gone (nothing more may be asked of it). None when the exception is not SUMO's."""
+    fatal = tuple(
+        f for m in ("traci", "libsumo") if (f := getattr(sys.modules.get(m), "FatalTraCIError", 0))
+    )
+    known = tuple(
+        k for m in ("traci", "libsumo") if (k := getattr(sys.modules.get(m), "TraCIException", 0))
+    )
+    c = _traci_connection(conn)
+    proc = getattr(c, "_process", None)
+    lines = str(e).strip().splitlines()
+    message = lines[0] if lines else type(e).__name__
+    if isinstance(e, fatal) or (c is not None and isinstance(e, OSError)):
+        code = proc.poll() if proc is not None else None
+        if code is not None:
+            how = f"killed by signal {-code}" if code < 0 else f"exit code {code}"
+            return f"SUMO exited mid-run ({how})", True
+        if proc is not None and timeout_s is not None:
+            return f"SUMO did not answer within {timeout_s:g} s (--sumo-timeout)", True
+        return f"SUMO failed: {message}", True
+    if isinstance(e, known):
+        return f"SUMO: {message}", False
+    return None
+
+
+def abandon(conn) -> None:
+    """Let go of a SUMO that died or stopped answering without asking it anything more.
+
+    traci: close the socket, kill SUMO's process (SIGKILL ends a stopped process too) and
+    reap it, and forget the connection so that a new one can start. libsumo: its own close,
+    whose errors are ignored (nothing else can be done in-process).
+    """
+    c = _traci_connection(conn)
+    if c is None:
+        try:
+            conn.close()
+        except Exception:  # noqa: BLE001 - SUMO is gone; there is nothing left to close
+            pass
+        return
+    sock = getattr(c, "_socket", None)
+    if sock is not None:
+        sock.close()
+        c._socket = None
+    proc = getattr(c, "_process", None)
+    if proc is not None:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(timeout=30)
+    try:
+        c.close(wait=False)  # without a socket it only unregisters the connection
+    except Exception:  # noqa: BLE001 - already forgotten
+        pass
+
+
+class StepWatchdog:
+    """Ends this process when a libsumo call does not return within ``timeout_s``.
+
+    libsumo runs SUMO in this process and holds the GIL inside each call (its SWIG wrapper
+    never releases it), so no Python thread, signal handler or KeyboardInterrupt can run
+    while a call hangs. The only sound escape is the one that needs no GIL:
+    :func:`faulthandler.dump_traceback_later`, whose C thread writes the Python tracebacks
+    to ``report_path`` and ends the process with exit code 1. It cannot write a summary or
+    a line on stderr; the runner writes a ``failed`` summary before its loop for that case
+    (see :mod:`rect_platoon.outcome`), and the CSVs keep every whole step (flushed each step).
+    ``beat()`` after each whole step re-arms it (about 50 us, so only every ``timeout_s / 4``
+    s): a stuck call is therefore ended after between ``timeout_s`` and ``1.25 timeout_s``.
+    The faulthandler timer is process-wide: :meth:`stop` cancels it.
+    """
+
+    def __init__(self, timeout_s: float, report_path):
+        import faulthandler
+        import time
+
+        self._fh, self._clock = faulthandler, time.monotonic
+        self.timeout_s = float(timeout_s)
+        self._file = open(report_path, "w")
+        self._armed_at = None
+        self.beat()
+
+    def beat(self) -> None:
+        now = self._clock()
+        if self._armed_at is None or now - self._armed_at >= self.timeout_s / 4:
+            self._fh.dump_traceback_later(1.25 * self.timeout_s, exit=True, file=self._file)
+            self._armed_at = now
+
+    def stop(self) -> None:
+        self._fh.cancel_dump_traceback_later()
+        self._file.close()
+        if Path(self._file.name).stat().st_size == 0:
+            Path(self._file.name).unlink()
 
 
 _INPUT_OPTIONS = ("-n", "--net-file", "-r", "--route-files", "-a", "--additional-files", "-c")

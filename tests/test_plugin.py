@@ -221,7 +221,7 @@ def grid_net(tmp_path_factory):
     counts a collision where shapely measures a 1.3 m gap.)"""
     d = tmp_path_factory.mktemp("grid")
     base, out = d / "grid_base.net.xml", d / "grid2.net.xml"
-    tool = lambda name: sumo_binary().replace("sumo", name)  # noqa: E731
+    tool = lambda name: str(Path(sumo_binary()).with_name(name))  # noqa: E731
     subprocess.run(
         [tool("netgenerate"), "--grid", "--grid.number", "3", "--grid.length", "150", "-L",
          "2", "--default.lanewidth", "3.2", "--no-turnarounds", "-o", str(base)],
