@@ -88,7 +88,29 @@ def _fail(message: str) -> int:
 
 
 def _analyse(args) -> int:
-    """plot / animate / report / compare: read run folders, write figures and pages."""
+    """plot / animate / report / compare: read run folders, write figures and pages.
+
+    A run folder read in part (a cut-off last line or step) is one warning line on stderr.
+    """
+    import warnings
+
+    from .analysis.runs import DamagedRunWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", DamagedRunWarning)
+        shown = warnings.showwarning
+
+        def show(message, category, *rest, **kw):
+            if issubclass(category, DamagedRunWarning):
+                print(f"rect-platoon: warning: {message}", file=sys.stderr)
+            else:
+                shown(message, category, *rest, **kw)
+
+        warnings.showwarning = show
+        return _analyse_runs(args)
+
+
+def _analyse_runs(args) -> int:
     from .analysis.runs import RunFolderError, load_run
 
     try:

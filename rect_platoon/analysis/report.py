@@ -98,8 +98,9 @@ def _scenario_section(run: Run) -> str:
         from ..scenario import ScenarioError, load
 
         sc = load(path).with_overrides(s.get("seed"), s.get("duration_s"), s.get("step_s"))
-    except (ScenarioError, OSError) as e:
-        parts.append(f'<p class="note">Not a kinematic scenario file ({html.escape(str(e))}).</p>')
+    except (ScenarioError, OSError, ValueError) as e:  # ValueError: not UTF-8, say
+        reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        parts.append(f'<p class="note">Not a kinematic scenario file ({html.escape(reason)}).</p>')
         return "\n".join(parts)
     params = dataclasses.asdict(sc.params)
     formation = {k: v for k, v in dataclasses.asdict(sc.formation).items() if k != "points"}
@@ -119,6 +120,16 @@ def _scenario_section(run: Run) -> str:
         parts.append(f"<div><b>{title}</b>" + _table(sorted(d.items())) + "</div>")
     parts.append("</div>")
     return "\n".join(parts)
+
+
+def _ending(s: dict) -> str:
+    """How the run ended, when it did not complete (summary ``status`` and ``error``)."""
+    status = s.get("status") or ("interrupted" if s.get("interrupted") else None)
+    said = {"interrupted": "was interrupted", "terminated": "was terminated", "failed": "failed"}
+    if status not in said:
+        return ""
+    error = f": {s['error']}" if s.get("error") else ""
+    return f" <b>The run {said[status]}</b>{html.escape(error)}."
 
 
 def _agent_table(run: Run) -> str:
@@ -175,9 +186,7 @@ def write_report(source, out=None, dpi: int = 90) -> Path:
         "<p>"
         f"Backend <b>{html.escape(run.backend)}</b>, {run.n_agents} agents, "
         f"t = {run.time_s[0]:g} to {run.time_s[-1]:g} s in {run.time_s.size} recorded steps. "
-        f"Run folder <code>{html.escape(display_path(run.path))}</code>."
-        + (" <b>The run was interrupted.</b>" if s.get("interrupted") else "")
-        + "</p>",
+        f"Run folder <code>{html.escape(display_path(run.path))}</code>." + _ending(s) + "</p>",
         "<h2>Scenario</h2>",
         _scenario_section(run),
     ]

@@ -12,8 +12,10 @@ a time (a SUMO vehicle that has not entered yet) has NaN there and mode ``""``.
 
 from __future__ import annotations
 
+import io
 import json
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,6 +36,37 @@ _OBSTACLE_KIND_VALUES = {
 
 class RunFolderError(ValueError):
     """Input that is not a usable run; the message is ``<path>: <what is wrong>``."""
+
+
+class DamagedRunWarning(UserWarning):
+    """A run folder read in part: the whole steps before a cut-off last line or an incomplete
+    last step (as a run killed while writing leaves it). The message is ``<path>: <what>``."""
+
+
+# summary.json keys the analysis uses, and the JSON types they must have (null is allowed)
+_SUMMARY_TYPES = {
+    "scenario": (str,),
+    "scenario_file": (str,),
+    "net_file": (str,),
+    "backend": (str,),
+    "status": (str,),
+    "error": (str,),
+    "seed": (int,),
+    "n_agents": (int,),
+    "steps": (int,),
+    "substeps": (int,),
+    "step_s": (int, float),
+    "duration_s": (int, float),
+    "end_time_s": (int, float),
+    "formation_time_s": (int, float),
+    "min_agent_gap_m": (int, float),
+    "min_obstacle_gap_m": (int, float),
+    "final_max_position_error_m": (int, float),
+    "final_max_heading_error_rad": (int, float),
+    "wall_time_s": (int, float),
+    "interrupted": (bool,),
+}
+_TYPE_NAMES = {str: "a string", int: "an integer", float: "a number", bool: "true or false"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -160,11 +193,31 @@ def load_run(source) -> Run:
     summary = _read_summary(folder / "summary.json") if own else {}
     ob_path = folder / "obstacles.csv"
     obstacles = None
+    # a run that completed wrote every step whole; any other may have been cut while writing
+    whole = _status(summary) == "completed"
+    trajectories = _read_csv(traj, TRAJECTORY_COLUMNS)
+    if not whole:
+        trajectories = _drop_incomplete_last_time(trajectories, "agent_id", traj)
     if own and ob_path.exists():
         obstacles = _read_csv(ob_path, OBSTACLE_COLUMNS, allow_empty=True)
-    trajectories = _read_csv(traj, TRAJECTORY_COLUMNS)
+        if not whole:
+            obstacles = _drop_incomplete_last_time(obstacles, "obstacle_id", ob_path)
+        # the obstacles of a step are written after its agents: none beyond the last agents
+        late = obstacles["time_s"] > trajectories["time_s"].max()
+        if late.any():
+            obstacles = obstacles[~late].reset_index(drop=True)
     # absolute, so that the scenario and network files are looked up from where the run is
     return from_frames(trajectories, obstacles, summary, folder.resolve(), traj, ob_path)
+
+
+def _status(summary: dict) -> str | None:
+    """How the run ended: summary ``status``; for a summary older than that key, completed
+    unless ``interrupted``; None without a summary."""
+    if not summary:
+        return None
+    if summary.get("status") is not None:
+        return summary["status"]
+    return "interrupted" if summary.get("interrupted") else "completed"
 
 
 def _read_summary(path: Path) -> dict:
@@ -178,12 +231,41 @@ def _read_summary(path: Path) -> dict:
         raise RunFolderError(f"{path}: not valid JSON: {e}") from None
     if not isinstance(data, dict):
         raise RunFolderError(f"{path}: expected a JSON object, got {type(data).__name__}")
+    for key, types in _SUMMARY_TYPES.items():
+        value = data.get(key)
+        # JSON has no integer type of its own: 3.0 is an integer, true is not a number
+        ok = (
+            value is None
+            or (isinstance(value, types) and (bool in types or not isinstance(value, bool)))
+            or (types == (int,) and isinstance(value, float) and value.is_integer())
+        )
+        if not ok:
+            raise RunFolderError(
+                f"{path}: {key}: expected {_TYPE_NAMES[types[-1]]} or null, got {value!r}"
+            )
     return data
 
 
 def _read_csv(path: Path, columns, allow_empty: bool = False) -> pd.DataFrame:
     try:
-        df = pd.read_csv(path, dtype=str, keep_default_na=False)
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise RunFolderError(f"{path}: not a readable CSV: not UTF-8 ({e.reason})") from None
+    except OSError as e:
+        raise RunFolderError(f"{path}: cannot read: {e.strerror}") from None
+    whole = text.rfind("\n") + 1
+    if text[whole:] and whole:  # the last line was cut off (no newline after it)
+        line = text.count("\n") + 1
+        warnings.warn(
+            DamagedRunWarning(
+                f"{path}: line {line} is cut off (a run that did not finish?); "
+                "reading the whole lines before it"
+            ),
+            stacklevel=2,
+        )
+        text = text[:whole]
+    try:
+        df = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False)
     except pd.errors.EmptyDataError:
         raise RunFolderError(f"{path}: empty file (no header line)") from None
     except (pd.errors.ParserError, UnicodeDecodeError) as e:
@@ -192,6 +274,31 @@ def _read_csv(path: Path, columns, allow_empty: bool = False) -> pd.DataFrame:
     except OSError as e:
         raise RunFolderError(f"{path}: cannot read: {e.strerror}") from None
     return _check_columns(df, columns, path, allow_empty)
+
+
+def _drop_incomplete_last_time(df: pd.DataFrame, id_column: str, path) -> pd.DataFrame:
+    """Without the rows of the last recorded time when they are a proper prefix of the time
+    before's (the recorder writes a step's rows in a fixed order, so a step cut while being
+    written lacks the rows at its end)."""
+    times = df["time_s"].to_numpy()
+    if len(times) == 0 or not np.isfinite(times).all():
+        return df
+    last = times == times.max()
+    earlier = times[~last]
+    if earlier.size == 0:
+        return df
+    before = df[id_column][times == earlier.max()].tolist()
+    now = df[id_column][last].tolist()
+    if len(now) < len(before) and before[: len(now)] == now:
+        warnings.warn(
+            DamagedRunWarning(
+                f"{path}: the last step (time_s {times.max():g}) has {len(now)} of "
+                f"{len(before)} rows (cut off while being written?); reading the steps before it"
+            ),
+            stacklevel=3,
+        )
+        return df[~last].reset_index(drop=True)
+    return df
 
 
 def _typed(df: pd.DataFrame, columns, where, allow_empty: bool = False) -> pd.DataFrame:
