@@ -234,6 +234,8 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
         if platoon is None:  # starting: SumoError (exit 2) and the like, no run to record
             status = FAILED
             raise
+        if platoon.steps > whole:  # the failing step got as far as its record
+            whole, t_whole = platoon.steps, platoon.t
         said = sumo_failure(conn, e, timeout_s)
         reason, sumo_gone = said if said is not None else (one_line(e), False)
         status = FAILED

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..outcome import STATUSES
 from ..recording import OBSTACLE_COLUMNS, TRAJECTORY_COLUMNS
 
 MODES = ("tracking", "escaping", "yielding")
@@ -195,19 +196,21 @@ def load_run(source) -> Run:
     obstacles = None
     # a run that completed wrote every step whole; any other may have been cut while writing
     whole = _status(summary) == "completed"
-    trajectories = _read_csv(traj, TRAJECTORY_COLUMNS)
-    if not whole:
-        trajectories = _drop_incomplete_last_time(trajectories, "agent_id", traj)
+    trajectories, damage = _read_whole_steps(traj, TRAJECTORY_COLUMNS, "agent_id", whole)
+    damages = [damage]
     if own and ob_path.exists():
-        obstacles = _read_csv(ob_path, OBSTACLE_COLUMNS, allow_empty=True)
-        if not whole:
-            obstacles = _drop_incomplete_last_time(obstacles, "obstacle_id", ob_path)
+        # obstacles come and go between steps: only a cut-off line says a step is incomplete
+        obstacles, damage = _read_whole_steps(ob_path, OBSTACLE_COLUMNS, "obstacle_id", True, True)
+        damages.append(damage)
         # the obstacles of a step are written after its agents: none beyond the last agents
         late = obstacles["time_s"] > trajectories["time_s"].max()
         if late.any():
             obstacles = obstacles[~late].reset_index(drop=True)
     # absolute, so that the scenario and network files are looked up from where the run is
-    return from_frames(trajectories, obstacles, summary, folder.resolve(), traj, ob_path)
+    run = from_frames(trajectories, obstacles, summary, folder.resolve(), traj, ob_path)
+    for damage in filter(None, damages):  # said only of a run that is read: errors come first
+        warnings.warn(DamagedRunWarning(damage), stacklevel=2)
+    return run
 
 
 def _status(summary: dict) -> str | None:
@@ -243,27 +246,46 @@ def _read_summary(path: Path) -> dict:
             raise RunFolderError(
                 f"{path}: {key}: expected {_TYPE_NAMES[types[-1]]} or null, got {value!r}"
             )
+    if data.get("status") is not None and data["status"] not in STATUSES:
+        raise RunFolderError(
+            f"{path}: status: expected one of {', '.join(STATUSES)}, got {data['status']!r}"
+        )
     return data
 
 
-def _read_csv(path: Path, columns, allow_empty: bool = False) -> pd.DataFrame:
+def _read_whole_steps(path: Path, columns, id_column, whole: bool, allow_empty=False):
+    """A records CSV without what a run cut off while writing it leaves, and the one-line
+    warning saying what was left out (None when nothing was): a last line without its newline,
+    and (unless ``whole``, the summary saying the run completed, and no line was cut) a last
+    step whose rows are a proper prefix of the step before's (the recorder writes a step's
+    rows in a fixed order, so a step cut while being written lacks the rows at its end)."""
+    df, cut = _read_csv(path, columns, allow_empty, cut_ok=True)
+    dropped = None
+    if cut or not whole:
+        df, dropped = _drop_incomplete_last_time(df, id_column)
+    said = [f"line {cut} is cut off"] if cut else []
+    if dropped:
+        said.append(f"the last step (time_s {dropped[0]:g}) has {dropped[1]} of {dropped[2]} rows")
+    if not said:
+        return df, None
+    return df, (
+        f"{path}: {' and '.join(said)} (a run that did not finish?); "
+        f"reading the {df['time_s'].nunique()} whole steps before"
+    )
+
+
+def _read_csv(path: Path, columns, allow_empty: bool = False, cut_ok: bool = False):
+    """The checked frame; with ``cut_ok``, (frame, number of the cut-off last line or 0)."""
     try:
         text = path.read_bytes().decode("utf-8")
     except UnicodeDecodeError as e:
         raise RunFolderError(f"{path}: not a readable CSV: not UTF-8 ({e.reason})") from None
     except OSError as e:
         raise RunFolderError(f"{path}: cannot read: {e.strerror}") from None
-    whole = text.rfind("\n") + 1
-    if text[whole:] and whole:  # the last line was cut off (no newline after it)
-        line = text.count("\n") + 1
-        warnings.warn(
-            DamagedRunWarning(
-                f"{path}: line {line} is cut off (a run that did not finish?); "
-                "reading the whole lines before it"
-            ),
-            stacklevel=2,
-        )
-        text = text[:whole]
+    cut = 0
+    end = text.rfind("\n") + 1
+    if cut_ok and text[end:] and end:  # the last line was cut off (no newline after it)
+        cut, text = text.count("\n") + 1, text[:end]
     try:
         df = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False)
     except pd.errors.EmptyDataError:
@@ -273,32 +295,25 @@ def _read_csv(path: Path, columns, allow_empty: bool = False) -> pd.DataFrame:
         raise RunFolderError(f"{path}: not a readable CSV: {first}") from None
     except OSError as e:
         raise RunFolderError(f"{path}: cannot read: {e.strerror}") from None
-    return _check_columns(df, columns, path, allow_empty)
+    checked = _check_columns(df, columns, path, allow_empty)
+    return (checked, cut) if cut_ok else checked
 
 
-def _drop_incomplete_last_time(df: pd.DataFrame, id_column: str, path) -> pd.DataFrame:
-    """Without the rows of the last recorded time when they are a proper prefix of the time
-    before's (the recorder writes a step's rows in a fixed order, so a step cut while being
-    written lacks the rows at its end)."""
+def _drop_incomplete_last_time(df: pd.DataFrame, id_column: str):
+    """``df`` without the rows of its last time when they are a proper prefix of the rows of
+    the time before; and (that time, its rows, the rows before) when they were dropped."""
     times = df["time_s"].to_numpy()
     if len(times) == 0 or not np.isfinite(times).all():
-        return df
+        return df, None
     last = times == times.max()
     earlier = times[~last]
     if earlier.size == 0:
-        return df
+        return df, None
     before = df[id_column][times == earlier.max()].tolist()
     now = df[id_column][last].tolist()
     if len(now) < len(before) and before[: len(now)] == now:
-        warnings.warn(
-            DamagedRunWarning(
-                f"{path}: the last step (time_s {times.max():g}) has {len(now)} of "
-                f"{len(before)} rows (cut off while being written?); reading the steps before it"
-            ),
-            stacklevel=3,
-        )
-        return df[~last].reset_index(drop=True)
-    return df
+        return df[~last].reset_index(drop=True), (float(times.max()), len(now), len(before))
+    return df, None
 
 
 def _typed(df: pd.DataFrame, columns, where, allow_empty: bool = False) -> pd.DataFrame:
