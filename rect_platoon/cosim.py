@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from .kinematic import RunResult
-from .outcome import COMPLETED, FAILED, UNFINISHED, finish, one_line, reraise, status_of
+from .outcome import COMPLETED, FAILED, finish, one_line, reraise, status_of, unfinished
 from .progress import Progress, stop_at_step_end
 from .recording import Recorder, write_summary
 from .scenario import Scenario
@@ -214,7 +214,7 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
         )
         steps = math.ceil(scenario.duration_s / scenario.step_s - 1e-9)
         # what a process that dies before the end leaves: a summary that says it did not finish
-        write_summary(out_dir, finish(_summary(scenario, platoon, wall0), FAILED, UNFINISHED))
+        write_summary(out_dir, unfinished(_summary(scenario, platoon, wall0)))
         if s["api"] == "libsumo":
             watchdog = StepWatchdog(timeout_s, out_dir / "watchdog.txt")
         with stop_at_step_end() as stop:
@@ -241,8 +241,6 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
         status = FAILED
         error = f"failed after {whole} whole steps (t = {t_whole:g} s): {reason}"
     finally:
-        if watchdog is not None:
-            watchdog.stop()
         progress.done()
         if recorder is not None:
             recorder.close()
@@ -252,7 +250,11 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
         summary = finish(summary, status, error)
         if platoon is not None:
             write_summary(out_dir, summary)
+        if watchdog is not None:
+            watchdog.beat(force=True)  # closing SUMO is watched too
         _close(conn, platoon, sumo_gone)
+        if watchdog is not None:
+            watchdog.stop()
     reraise(status, error, out_dir, summary)
     return RunResult(out_dir, summary)
 

@@ -14,11 +14,11 @@ from .metrics import FormationClock, formation_errors
 from .outcome import (
     COMPLETED,
     FAILED,
-    UNFINISHED,
     finish,
     one_line,
     reraise,
     status_of,
+    unfinished,
 )
 from .progress import Progress, stop_at_step_end
 from .recording import Recorder, write_summary
@@ -103,7 +103,7 @@ def _run(scenario: Scenario, out_dir, quiet: bool, stop) -> RunResult:
         return s
 
     # what a process that dies before the end leaves: a summary that says it did not finish
-    write_summary(out_dir, finish(summary(), FAILED, UNFINISHED))
+    write_summary(out_dir, unfinished(summary()))
     try:
         cmd = controller.command(0.0, q, obstacles)
         observe(t, q, cmd, force=True)

@@ -69,6 +69,25 @@ def finish(summary: dict, status: str, error: str | None = None) -> dict:
     return out
 
 
+# what a summary written before the run's loop can already know
+IDENTITY = (
+    "scenario",
+    "scenario_file",
+    "net_file",
+    "backend",
+    "seed",
+    "n_agents",
+    "step_s",
+    "duration_s",
+)
+
+
+def unfinished(summary: dict) -> dict:
+    """The summary to leave before a run's loop: who the run is, ``failed`` with
+    :data:`UNFINISHED`, and nothing it cannot know yet (the CSVs hold what was recorded)."""
+    return finish({k: summary[k] for k in IDENTITY if k in summary}, FAILED, UNFINISHED)
+
+
 def reraise(status: str, error: str | None, out_dir, summary: dict) -> None:
     """After the summary is written: raise again what ended the run (nothing if it completed)."""
     if status == TERMINATED:

@@ -280,9 +280,9 @@ class StepWatchdog:
         self._armed_at = None
         self.beat()
 
-    def beat(self) -> None:
+    def beat(self, force: bool = False) -> None:
         now = self._clock()
-        if self._armed_at is None or now - self._armed_at >= self.timeout_s / 4:
+        if force or self._armed_at is None or now - self._armed_at >= self.timeout_s / 4:
             self._fh.dump_traceback_later(1.25 * self.timeout_s, exit=True, file=self._file)
             self._armed_at = now
 

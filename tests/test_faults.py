@@ -292,8 +292,9 @@ def killed_run(tmp_path_factory):
 
 def test_a_killed_run_leaves_a_summary_that_says_so(killed_run):
     s = strict_json(killed_run[0] / "summary.json")
-    assert s["status"] == "failed" and s["error"] == UNFINISHED
-    assert s["formation_time_s"] is None
+    assert s["status"] == "failed" and s["error"] == UNFINISHED and not s["interrupted"]
+    assert s["scenario"] == "paper_line_obstacles" and s["n_agents"] == N_LINE
+    assert "formation_time_s" not in s and "steps" not in s  # nothing it could not know
 
 
 @pytest.mark.parametrize("command", ["plot", "report"])
@@ -359,13 +360,19 @@ def whole_run(tmp_path_factory):
     ],
 )
 @pytest.mark.parametrize("command", ["plot", "report"])
-def test_wrong_types_in_summary_are_one_line(whole_run, tmp_path, key, value, expected, command):
+def test_wrong_types_in_summary_are_one_line(
+    whole_run, tmp_path, capsys, key, value, expected, command
+):
     folder = tmp_path / "run"
     shutil.copytree(whole_run, folder)
     s = json.loads((folder / "summary.json").read_text())
     s[key] = value
     (folder / "summary.json").write_text(json.dumps(s))
+    capsys.readouterr()
     assert cli_module.main([command, str(folder), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"rect-platoon: {folder / 'summary.json'}: {expected}")
+    assert err.count("\n") == 1 and not (tmp_path / "o").exists()
 
 
 def test_wrong_types_in_summary_are_one_line_from_the_shell(whole_run, tmp_path):
@@ -382,7 +389,7 @@ def test_wrong_types_in_summary_are_one_line_from_the_shell(whole_run, tmp_path)
         )
 
 
-def test_a_non_utf8_scenario_file_does_not_break_plot_or_report(whole_run, tmp_path):
+def test_a_non_utf8_scenario_file_does_not_break_plot_or_report(whole_run, tmp_path, capsys):
     folder = tmp_path / "run"
     shutil.copytree(whole_run, folder)
     bad = tmp_path / "latin1.toml"
@@ -390,9 +397,29 @@ def test_a_non_utf8_scenario_file_does_not_break_plot_or_report(whole_run, tmp_p
     s = json.loads((folder / "summary.json").read_text())
     s["scenario_file"] = str(bad)
     (folder / "summary.json").write_text(json.dumps(s))
-    r = cli("report", folder, "--out", tmp_path / "report.html")
-    assert r.returncode == 0 and r.stderr == ""
+    capsys.readouterr()
+    assert cli_module.main(["report", str(folder), "--out", str(tmp_path / "report.html")]) == 0
     page = (tmp_path / "report.html").read_text()
     assert "Not a kinematic scenario file" in page and "utf-8" in page.lower()
-    r = cli("plot", folder, "--out", tmp_path / "figs")
-    assert r.returncode == 0 and r.stderr == ""
+    assert "caf\ufffd" in page  # the text as it reads, undecodable bytes marked
+    assert cli_module.main(["plot", str(folder), "--out", str(tmp_path / "figs")]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_sigterm_asks_for_a_stop_and_a_second_one_terminates_at_once():
+    from rect_platoon.progress import Terminated, stop_at_step_end
+
+    before = signal.signal(signal.SIGTERM, signal.SIG_DFL)  # as a plain process has it
+    try:
+        with stop_at_step_end() as stop:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.01)  # the handler runs on the main thread's next bytecode
+            assert stop.requested and stop.signal == signal.SIGTERM
+            with pytest.raises(Terminated):
+                stop.raise_stop()
+            with pytest.raises(Terminated):
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(1.0)
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    finally:
+        signal.signal(signal.SIGTERM, before)
