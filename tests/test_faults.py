@@ -423,3 +423,22 @@ def test_sigterm_asks_for_a_stop_and_a_second_one_terminates_at_once():
         assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
     finally:
         signal.signal(signal.SIGTERM, before)
+
+
+def test_error_mid_run_under_libsumo_fails_the_run_and_closes_sumo(tmp_path, monkeypatch):
+    """An error from our controller mid-run in a SUMO run: the run fails with its whole steps
+    and SUMO is closed the ordinary way, so a new libsumo run in this process works."""
+    from rect_platoon.cosim import run as cosim_run
+
+    scenario = load(SUMO_LINE).with_overrides(None, 2.0, 0.1)
+    raise_at_call(monkeypatch, 6)
+    with pytest.raises(RunFailed) as e:
+        cosim_run(scenario, tmp_path / "a")
+    assert "FloatingPointError: injected" in str(e.value) and "\n" not in str(e.value)
+    s = strict_json(tmp_path / "a" / "summary.json")
+    assert s["status"] == "failed" and s["error"] == str(e.value)
+    tr = whole_steps(tmp_path / "a" / "trajectories.csv")
+    assert s["steps"] == tr.time_s.nunique() and not (tmp_path / "a" / "watchdog.txt").exists()
+    monkeypatch.undo()
+    again = cosim_run(scenario, tmp_path / "b")
+    assert again.summary["status"] == "completed"

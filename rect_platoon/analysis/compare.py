@@ -27,6 +27,7 @@ SUMMARY_ROWS = (
     "final_max_heading_error_rad",
     "substeps",
     "wall_time_s",
+    "status",
     "interrupted",
 )
 MEASURED_ROWS = ("least_distance_representative_m", "escaping_agent_s", "yielding_agent_s")
