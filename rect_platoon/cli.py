@@ -2,14 +2,17 @@
 
 ``run SCENARIO [--out DIR] [--seed N] [--duration S] [--step S] [--no-plots] [--format F]``
 runs a scenario; the others read run folders (or trajectories CSV / Parquet files). The CLI
-only parses arguments and calls the library. Bad input is one line on stderr and exit code 2;
-an interrupted run keeps what it recorded and exits with 130.
+only parses arguments and calls the library. Bad input is one line on stderr and exit code 2. A run that does not complete
+keeps every whole step it recorded and says how it ended in summary.json (``status``): Ctrl-C
+exits with 130, SIGTERM with 143, an error mid-run (SUMO dying or not answering within
+``--sumo-timeout`` included) with one line on stderr and exit code 1.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -35,6 +38,14 @@ def _parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--gui", action="store_true", help="SUMO scenarios: run in sumo-gui (through traci)"
+    )
+    r.add_argument(
+        "--sumo-timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help="SUMO scenarios: fail the run when SUMO does not answer in S s "
+        "(default: sumo.timeout_s, 60)",
     )
 
     pl = sub.add_parser("plot", help="write a run's figures (PNG)")
@@ -83,7 +94,29 @@ def _fail(message: str) -> int:
 
 
 def _analyse(args) -> int:
-    """plot / animate / report / compare: read run folders, write figures and pages."""
+    """plot / animate / report / compare: read run folders, write figures and pages.
+
+    A run folder read in part (a cut-off last line or step) is one warning line on stderr.
+    """
+    import warnings
+
+    from .analysis.runs import DamagedRunWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", DamagedRunWarning)
+        shown = warnings.showwarning
+
+        def show(message, category, *rest, **kw):
+            if issubclass(category, DamagedRunWarning):
+                print(f"rect-platoon: warning: {message}", file=sys.stderr)
+            else:
+                shown(message, category, *rest, **kw)
+
+        warnings.showwarning = show
+        return _analyse_runs(args)
+
+
+def _analyse_runs(args) -> int:
     from .analysis.runs import RunFolderError, load_run
 
     try:
@@ -184,24 +217,42 @@ def main(argv=None) -> int:
         return _analyse(args)
     try:
         scenario = load(args.scenario)
-        for name, value in (("--duration", args.duration), ("--step", args.step)):
+        for name, value in (
+            ("--duration", args.duration),
+            ("--step", args.step),
+            ("--sumo-timeout", args.sumo_timeout),
+        ):
             if value is not None and not value > 0:
                 raise ScenarioError(f"{name}: expected a positive number of seconds, got {value}")
+        if args.sumo_timeout is not None and not math.isfinite(args.sumo_timeout):
+            raise ScenarioError(
+                f"--sumo-timeout: expected a finite number of seconds, got {args.sumo_timeout}"
+            )
         scenario = scenario.with_overrides(args.seed, args.duration, args.step)
     except ScenarioError as e:
         print(f"rect-platoon: {e}", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else Path("runs") / scenario.name
+    from .outcome import RunFailed
+    from .progress import Terminated
     from .runner import run
     from .sumo_bridge import SumoError  # libsumo itself is imported only when SUMO starts
 
     if scenario.sumo is not None and args.gui:
         scenario.sumo["api"] = "traci-gui"
+    if scenario.sumo is not None and args.sumo_timeout is not None:
+        scenario.sumo["timeout_s"] = args.sumo_timeout
     try:
         result = run(scenario, out, quiet=args.quiet, record_format=args.format)
     except SumoError as e:
         print(f"rect-platoon: {scenario.path}: {e}", file=sys.stderr)
         return 2
+    except RunFailed as e:
+        print(f"rect-platoon: {scenario.path}: {e}; the whole steps are in {out}", file=sys.stderr)
+        return 1
+    except Terminated:
+        print(f"rect-platoon: terminated; what was recorded is in {out}", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print(f"rect-platoon: interrupted; what was recorded is in {out}", file=sys.stderr)
         return 130

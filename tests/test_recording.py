@@ -5,6 +5,7 @@ recorded either way gives the same analysis (kinematic and real SUMO)."""
 from __future__ import annotations
 
 import csv
+import json
 import signal
 import subprocess
 import sys
@@ -21,6 +22,7 @@ from rect_platoon.analysis import load_run
 from rect_platoon.analysis.measures import run_metrics
 from rect_platoon.analysis.runs import RunFolderError
 from rect_platoon.core.model import Obstacles
+from rect_platoon.outcome import UNFINISHED
 from rect_platoon.recording import OBSTACLE_COLUMNS, TRAJECTORY_COLUMNS, Recorder, round9
 from rect_platoon.runner import run
 from rect_platoon.scenario import load
@@ -155,7 +157,9 @@ def test_killed_parquet_run_keeps_its_written_parts(tmp_path):
         time.sleep(0.2)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=60)
-    assert not (tmp_path / "summary.json").exists()  # it never got to the end
+    # it never got to the end: the summary left before the loop says so
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["error"] == UNFINISHED
     r = load_run(tmp_path)
     assert r.n_agents == 15 and r.time_s.size >= 2
     assert r.present.all()  # whole steps only

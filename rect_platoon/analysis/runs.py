@@ -12,14 +12,17 @@ a time (a SUMO vehicle that has not entered yet) has NaN there and mode ``""``.
 
 from __future__ import annotations
 
+import io
 import json
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from ..outcome import STATUSES
 from ..recording import OBSTACLE_COLUMNS, TRAJECTORY_COLUMNS
 
 MODES = ("tracking", "escaping", "yielding")
@@ -34,6 +37,37 @@ _OBSTACLE_KIND_VALUES = {
 
 class RunFolderError(ValueError):
     """Input that is not a usable run; the message is ``<path>: <what is wrong>``."""
+
+
+class DamagedRunWarning(UserWarning):
+    """A run folder read in part: the whole steps before a cut-off last line or an incomplete
+    last step (as a run killed while writing leaves it). The message is ``<path>: <what>``."""
+
+
+# summary.json keys the analysis uses, and the JSON types they must have (null is allowed)
+_SUMMARY_TYPES = {
+    "scenario": (str,),
+    "scenario_file": (str,),
+    "net_file": (str,),
+    "backend": (str,),
+    "status": (str,),
+    "error": (str,),
+    "seed": (int,),
+    "n_agents": (int,),
+    "steps": (int,),
+    "substeps": (int,),
+    "step_s": (int, float),
+    "duration_s": (int, float),
+    "end_time_s": (int, float),
+    "formation_time_s": (int, float),
+    "min_agent_gap_m": (int, float),
+    "min_obstacle_gap_m": (int, float),
+    "final_max_position_error_m": (int, float),
+    "final_max_heading_error_rad": (int, float),
+    "wall_time_s": (int, float),
+    "interrupted": (bool,),
+}
+_TYPE_NAMES = {str: "a string", int: "an integer", float: "a number", bool: "true or false"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,17 +192,38 @@ def load_run(source) -> Run:
         folder, traj = path.parent, path
     else:
         raise RunFolderError(f"{path}: no such run folder or CSV file")
-    read = _read_parquet if traj.suffix == ".parquet" else _read_csv
     # the sibling files belong to the run only when the table has its schema name
     own = traj.stem == "trajectories"
     summary = _read_summary(folder / "summary.json") if own else {}
     ob_path = folder / ("obstacles" + traj.suffix)
     obstacles = None
+    # a run that completed wrote every step whole; any other may have been cut while writing
+    whole = _status(summary) == "completed"
+    trajectories, damage = _read_whole_steps(traj, TRAJECTORY_COLUMNS, "agent_id", whole)
+    damages = [damage]
     if own and ob_path.exists():
-        obstacles = read(ob_path, OBSTACLE_COLUMNS, allow_empty=True)
-    trajectories = read(traj, TRAJECTORY_COLUMNS)
+        # obstacles come and go between steps: only a cut-off line says a step is incomplete
+        obstacles, damage = _read_whole_steps(ob_path, OBSTACLE_COLUMNS, "obstacle_id", True, True)
+        damages.append(damage)
+        # the obstacles of a step are written after its agents: none beyond the last agents
+        late = obstacles["time_s"] > trajectories["time_s"].max()
+        if late.any():
+            obstacles = obstacles[~late].reset_index(drop=True)
     # absolute, so that the scenario and network files are looked up from where the run is
-    return from_frames(trajectories, obstacles, summary, folder.resolve(), traj, ob_path)
+    run = from_frames(trajectories, obstacles, summary, folder.resolve(), traj, ob_path)
+    for damage in filter(None, damages):  # said only of a run that is read: errors come first
+        warnings.warn(DamagedRunWarning(damage), stacklevel=2)
+    return run
+
+
+def _status(summary: dict) -> str | None:
+    """How the run ended: summary ``status``; for a summary older than that key, completed
+    unless ``interrupted``; None without a summary."""
+    if not summary:
+        return None
+    if summary.get("status") is not None:
+        return summary["status"]
+    return "interrupted" if summary.get("interrupted") else "completed"
 
 
 def _read_summary(path: Path) -> dict:
@@ -182,12 +237,63 @@ def _read_summary(path: Path) -> dict:
         raise RunFolderError(f"{path}: not valid JSON: {e}") from None
     if not isinstance(data, dict):
         raise RunFolderError(f"{path}: expected a JSON object, got {type(data).__name__}")
+    for key, types in _SUMMARY_TYPES.items():
+        value = data.get(key)
+        # JSON has no integer type of its own: 3.0 is an integer, true is not a number
+        ok = (
+            value is None
+            or (isinstance(value, types) and (bool in types or not isinstance(value, bool)))
+            or (types == (int,) and isinstance(value, float) and value.is_integer())
+        )
+        if not ok:
+            raise RunFolderError(
+                f"{path}: {key}: expected {_TYPE_NAMES[types[-1]]} or null, got {value!r}"
+            )
+    if data.get("status") is not None and data["status"] not in STATUSES:
+        raise RunFolderError(
+            f"{path}: status: expected one of {', '.join(STATUSES)}, got {data['status']!r}"
+        )
     return data
 
 
-def _read_csv(path: Path, columns, allow_empty: bool = False) -> pd.DataFrame:
+def _read_whole_steps(path: Path, columns, id_column, whole: bool, allow_empty=False):
+    """A records CSV without what a run cut off while writing it leaves, and the one-line
+    warning saying what was left out (None when nothing was): a last line without its newline,
+    and (unless ``whole``, the summary saying the run completed, and no line was cut) a last
+    step whose rows are a proper prefix of the step before's (the recorder writes a step's
+    rows in a fixed order, so a step cut while being written lacks the rows at its end)."""
+    if path.suffix == ".parquet":  # part files are written whole; a step may still be cut
+        df, cut = _read_parquet(path, columns, allow_empty), 0
+    else:
+        df, cut = _read_csv(path, columns, allow_empty, cut_ok=True)
+    dropped = None
+    if cut or not whole:
+        df, dropped = _drop_incomplete_last_time(df, id_column)
+    said = [f"line {cut} is cut off"] if cut else []
+    if dropped:
+        said.append(f"the last step (time_s {dropped[0]:g}) has {dropped[1]} of {dropped[2]} rows")
+    if not said:
+        return df, None
+    return df, (
+        f"{path}: {' and '.join(said)} (a run that did not finish?); "
+        f"reading the {df['time_s'].nunique()} whole steps before"
+    )
+
+
+def _read_csv(path: Path, columns, allow_empty: bool = False, cut_ok: bool = False):
+    """The checked frame; with ``cut_ok``, (frame, number of the cut-off last line or 0)."""
     try:
-        df = pd.read_csv(path, dtype=str, keep_default_na=False)
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise RunFolderError(f"{path}: not a readable CSV: not UTF-8 ({e.reason})") from None
+    except OSError as e:
+        raise RunFolderError(f"{path}: cannot read: {e.strerror}") from None
+    cut = 0
+    end = text.rfind("\n") + 1
+    if cut_ok and text[end:] and end:  # the last line was cut off (no newline after it)
+        cut, text = text.count("\n") + 1, text[:end]
+    try:
+        df = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False)
     except pd.errors.EmptyDataError:
         raise RunFolderError(f"{path}: empty file (no header line)") from None
     except (pd.errors.ParserError, UnicodeDecodeError) as e:
@@ -195,7 +301,25 @@ def _read_csv(path: Path, columns, allow_empty: bool = False) -> pd.DataFrame:
         raise RunFolderError(f"{path}: not a readable CSV: {first}") from None
     except OSError as e:
         raise RunFolderError(f"{path}: cannot read: {e.strerror}") from None
-    return _check_columns(df, columns, path, allow_empty)
+    checked = _check_columns(df, columns, path, allow_empty)
+    return (checked, cut) if cut_ok else checked
+
+
+def _drop_incomplete_last_time(df: pd.DataFrame, id_column: str):
+    """``df`` without the rows of its last time when they are a proper prefix of the rows of
+    the time before; and (that time, its rows, the rows before) when they were dropped."""
+    times = df["time_s"].to_numpy()
+    if len(times) == 0 or not np.isfinite(times).all():
+        return df, None
+    last = times == times.max()
+    earlier = times[~last]
+    if earlier.size == 0:
+        return df, None
+    before = df[id_column][times == earlier.max()].tolist()
+    now = df[id_column][last].tolist()
+    if len(now) < len(before) and before[: len(now)] == now:
+        return df[~last].reset_index(drop=True), (float(times.max()), len(now), len(before))
+    return df, None
 
 
 def _read_parquet(path: Path, columns, allow_empty: bool = False) -> pd.DataFrame:
