@@ -32,6 +32,7 @@ import numpy as np
 from .core.formations import TRANSLATING, Formation
 from .core.model import Agents, ControlParams, Obstacles
 from .metrics import obstacle_gaps, pair_gaps
+from .paths import is_plain_name, name_error
 
 
 class ScenarioError(ValueError):
@@ -258,6 +259,8 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
                 f"{path}: [{section}]: unknown section (expected one of {', '.join(_SECTIONS)})"
             )
     sc = _check(path, "scenario", raw.get("scenario", {}), _SCENARIO_KEYS)
+    if not is_plain_name(sc.get("name", Path(path).stem)):  # it names the run folder
+        raise ScenarioError(name_error(f"{path}: scenario.name", sc.get("name", Path(path).stem)))
     ag = _check(path, "agents", raw.get("agents", {}), _AGENT_KEYS)
     fo = _check(path, "formation", raw.get("formation", {}), _FORMATION_KEYS)
     co = _check(path, "controller", raw.get("controller", {}), _CONTROLLER_KEYS)

@@ -148,7 +148,21 @@ def start(args, api: str = "libsumo", label: str | None = None):
     ``api`` is "libsumo" (in-process, one simulation per process) or "traci" (a socket; the
     only way to drive sumo-gui). A failure (bad network, bad option) is a :class:`SumoError`
     carrying SUMO's own first error line.
+
+    libsumo opens no socket. With traci, ``traci.start`` adds ``--remote-port`` (a free port)
+    and connects at once; SUMO 1.28's TraCI server listens on all interfaces (it has no option
+    to bind to loopback only) until its clients have connected. ``--num-clients 1`` makes
+    that the first client: once we are connected SUMO stops listening, and if anyone else
+    took the place first our connection fails instead. The server options are therefore ours:
+    ``args`` that set them (a ``--remote-port`` would also make libsumo wait for a client
+    forever) are refused.
     """
+    for a in args:
+        if a.split("=", 1)[0] in _SERVER_OPTIONS:
+            raise SumoError(
+                f"sumo.sumo_args: {a}: expected no TraCI server option "
+                "(rect-platoon starts SUMO and connects to it itself)"
+            )
     binary = sumo_binary(gui=api == "traci-gui")
     _preflight(sumo_binary(), args)
     if api == "libsumo":
@@ -161,7 +175,7 @@ def start(args, api: str = "libsumo", label: str | None = None):
         if api == "libsumo":
             conn.start([binary, *args])
         else:
-            conn.start([binary, *args], label=label or "rect_platoon")
+            conn.start([binary, *args, "--num-clients", "1"], label=label or "rect_platoon")
             if label:
                 conn = conn.getConnection(label)
     except Exception as e:  # SUMO reports a bad network or option as a generic error
@@ -170,6 +184,7 @@ def start(args, api: str = "libsumo", label: str | None = None):
     return conn
 
 
+_SERVER_OPTIONS = ("--remote-port", "--num-clients")
 _INPUT_OPTIONS = ("-n", "--net-file", "-r", "--route-files", "-a", "--additional-files", "-c")
 
 

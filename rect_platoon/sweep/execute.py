@@ -29,6 +29,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..paths import is_inside, is_plain_name
 from ..progress import Progress
 from .spec import Sweep, SweepError
 from .table import ResultsTable, read_row
@@ -48,6 +49,8 @@ def run_one(run: dict, run_dir: str, timeout_s: float) -> dict | None:
     None if the sweep is being stopped (the run is then redone on resume).
     """
     d = Path(run_dir)
+    if not is_inside(d.parent, d):  # a link out, "..", "/": not a run's own folder to delete
+        raise SweepError(f"{d}: not a folder inside {d.parent}; nothing deleted")
     if d.exists():
         shutil.rmtree(d)  # a half-written folder of a run killed in flight
     d.mkdir(parents=True)
@@ -152,6 +155,7 @@ def run_sweep(
     runs again. Returns the table and how many runs were run now and found complete."""
     out_dir = Path(out_dir)
     runs_dir = out_dir.resolve() / "runs"  # a worker's own working folder may differ
+    _check_inside(out_dir, runs_dir, sweep.runs)
     runs_dir.mkdir(parents=True, exist_ok=True)
     timeout = sweep.timeout_s if timeout_s is None else timeout_s
     table = ResultsTable(out_dir)
@@ -185,6 +189,16 @@ def run_sweep(
         raise
     bar.p.done()
     return SweepResult(out_dir, table.write(), ran, skipped)
+
+
+def _check_inside(out_dir: Path, runs_dir: Path, runs) -> None:
+    """Before anything is written or deleted: every run folder lies inside the sweep folder
+    (a run ID is a plain name; a symbolic link out of the sweep folder is refused)."""
+    if not is_inside(out_dir, runs_dir):
+        raise SweepError(f"{runs_dir}: leads out of the sweep folder {out_dir}")
+    for r in runs:
+        if not is_plain_name(r.run_id) or not is_inside(runs_dir, runs_dir / r.run_id):
+            raise SweepError(f"{runs_dir / r.run_id}: run {r.run_id!r} leads out of {runs_dir}")
 
 
 def _local(tasks, workers: int, table: ResultsTable, bar: _Bar) -> int:

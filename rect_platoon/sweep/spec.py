@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..paths import is_plain_name, name_error
 from ..scenario import Scenario, ScenarioError, build, load
 from .layouts import LayoutError, random_obstacles, random_poses
 
@@ -133,6 +134,8 @@ def load_sweep(path) -> Sweep:
             raise SweepError(f"{path}: [{key}]: unknown section (expected sweep, params, group)")
     sw = _table(path, "sweep", raw.get("sweep", {}), _SWEEP_KEYS)
     name = sw.get("name", Path(path).stem)
+    if not is_plain_name(name):  # it names the default sweep folder
+        raise SweepError(name_error(f"{path}: sweep.name", name))
     seed = sw.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise SweepError(f"{path}: sweep.seed: expected a non-negative integer, got {seed!r}")
@@ -149,6 +152,8 @@ def load_sweep(path) -> Sweep:
         where = f"group[{g_index}]"
         g = _table(path, where, g, _GROUP_KEYS)
         g_name = g.get("name", f"group{g_index}")
+        if not is_plain_name(g_name):  # it begins the run IDs, the run folders' names
+            raise SweepError(name_error(f"{path}: {where}.name", g_name))
         if not isinstance(g_name, str) or not g_name or g_name in names:
             raise SweepError(f"{path}: {where}.name: expected a unique name, got {g_name!r}")
         names.add(g_name)
