@@ -48,7 +48,7 @@ def test_paper_scenario(name, step_s, seed, tmp_path):
     assert summary["formation_time_s"] is not None, "never in formation"
     assert summary["final_max_position_error_m"] < 0.05
     if summary["formation_time_s"] > PAPER_FORMATION_S[name]:
-        # measured and reported in the README: this run is slower than the paper's figure
+        # measured and reported in docs/results.md: this run is slower than the paper's figure
         pytest.xfail(
             f"formed at {summary['formation_time_s']:.2f} s, the paper reports "
             f"{PAPER_FORMATION_S[name]} s"

@@ -1,7 +1,7 @@
 """Algorithm 1 of the paper: engagement, priorities, escape references [62]-[71].
 
 Our reading, with the choices the paper leaves open (marked Choice here, in the code and in
-the README):
+docs/model.md):
 
 * The goal. The escape frame (line 11) and the "way" of line 31 point at each agent's goal:
   its formation point p_if looked ahead along the formation's motion by lookahead_s, at most
