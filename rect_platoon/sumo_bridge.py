@@ -160,7 +160,21 @@ def start(args, api: str = "libsumo", label: str | None = None, timeout_s: float
     wait for SUMO's answer once connected: a SUMO that stops answering (stopped, deadlocked)
     then raises traci's FatalTraCIError instead of blocking for ever. libsumo runs in this
     process and has no such timeout (see :class:`StepWatchdog`).
+
+    libsumo opens no socket. With traci, ``traci.start`` adds ``--remote-port`` (a free port)
+    and connects at once; SUMO 1.28's TraCI server listens on all interfaces (it has no option
+    to bind to loopback only) until its clients have connected. ``--num-clients 1`` makes
+    that the first client: once we are connected SUMO stops listening, and if anyone else
+    took the place first our connection fails instead. The server options are therefore ours:
+    ``args`` that set them (a ``--remote-port`` would also make libsumo wait for a client
+    forever) are refused.
     """
+    for a in args:
+        if a.split("=", 1)[0] in _SERVER_OPTIONS:
+            raise SumoError(
+                f"sumo.sumo_args: {a}: expected no TraCI server option "
+                "(rect-platoon starts SUMO and connects to it itself)"
+            )
     binary = sumo_binary(gui=api == "traci-gui")
     _preflight(sumo_binary(), args)
     if api == "libsumo":
@@ -173,7 +187,7 @@ def start(args, api: str = "libsumo", label: str | None = None, timeout_s: float
         if api == "libsumo":
             conn.start([binary, *args])
         else:
-            conn.start([binary, *args], label=label or TRACI_LABEL)
+            conn.start([binary, *args, "--num-clients", "1"], label=label or TRACI_LABEL)
             if timeout_s is not None:
                 # traci has no option for it; its socket is the connection's own attribute
                 conn.getConnection(label or TRACI_LABEL)._socket.settimeout(timeout_s)
@@ -293,6 +307,7 @@ class StepWatchdog:
             Path(self._file.name).unlink()
 
 
+_SERVER_OPTIONS = ("--remote-port", "--num-clients")
 _INPUT_OPTIONS = ("-n", "--net-file", "-r", "--route-files", "-a", "--additional-files", "-c")
 
 
