@@ -299,3 +299,19 @@ def test_car_antipodal_swaps_arrive(n, tmp_path):
     aa, _ = min_gaps(tmp_path)
     assert aa > 0
     assert summary["formation_time_s"] is not None, "a car did not arrive"
+
+
+def test_car_compare_script_runs(tmp_path):
+    # scripts/car_compare.py, the side-by-side table of docs/cars.md, at a tiny size
+    import subprocess
+    import sys
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "car_compare.py"
+    r = subprocess.run(
+        [sys.executable, str(script), "--seeds", "1", "--steps", "0.5", "--duration", "2",
+         "--scenarios", "paper_circle", "--workers", "1", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "bicycle" in r.stdout and "holonomic" in r.stdout
+    assert (tmp_path / "car_compare.csv").exists()
