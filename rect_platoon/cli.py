@@ -178,10 +178,8 @@ def main(argv=None) -> int:
         return _analyse(args)
     try:
         scenario = load(args.scenario)
-        for name, value in (("--duration", args.duration), ("--step", args.step)):
-            if value is not None and not value > 0:
-                raise ScenarioError(f"{name}: expected a positive number of seconds, got {value}")
-        scenario = scenario.with_overrides(args.seed, args.duration, args.step)
+        if (args.seed, args.duration, args.step) != (None, None, None):
+            scenario = scenario.with_overrides(args.seed, args.duration, args.step)
     except ScenarioError as e:
         print(f"rect-platoon: {e}", file=sys.stderr)
         return 2

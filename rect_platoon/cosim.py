@@ -22,6 +22,7 @@ from .sumo_bridge import (
     path_formation_for,
     read_poses,
     start,
+    sumo_errors,
     write_poses,
 )
 
@@ -66,7 +67,8 @@ def _add_agents(conn, scenario: Scenario) -> list[str]:
     route = s.get("route")
     if route is None:
         route = "rect_platoon_route"
-        conn.route.add(route, s["route_edges"])
+        with sumo_errors("sumo.route_edges"):
+            conn.route.add(route, s["route_edges"])
     elif route not in conn.route.getIDList():
         raise SumoError(f"sumo.route: route {route!r} is not in the route files")
     types = set(conn.vehicletype.getIDList())
@@ -77,9 +79,10 @@ def _add_agents(conn, scenario: Scenario) -> list[str]:
             # a vType per size, made from the scenario's agents
             vtype = f"rect_agent_{agents.length_m[k]:g}x{agents.width_m[k]:g}"
             if vtype not in types:
-                conn.vehicletype.copy("DEFAULT_VEHTYPE", vtype)
-                conn.vehicletype.setLength(vtype, float(agents.length_m[k]))
-                conn.vehicletype.setWidth(vtype, float(agents.width_m[k]))
+                with sumo_errors("agents.length_m, agents.width_m"):
+                    conn.vehicletype.copy("DEFAULT_VEHTYPE", vtype)
+                    conn.vehicletype.setLength(vtype, float(agents.length_m[k]))
+                    conn.vehicletype.setWidth(vtype, float(agents.width_m[k]))
                 types.add(vtype)
         vid = f"{s['vehicle_prefix']}{k}"
         pos = s["depart_pos_m"] - k * s["depart_spacing_m"]
@@ -87,15 +90,19 @@ def _add_agents(conn, scenario: Scenario) -> list[str]:
             raise SumoError(
                 f"sumo.depart_pos_m: agent {k} would depart at {pos:g} m, before its lane starts"
             )
-        conn.vehicle.add(
-            vid,
-            route,
-            typeID=vtype,
-            depart="now",
-            departLane=str(s["depart_lane"]),
-            departPos=repr(pos),
-            departSpeed="0",
+        where = (
+            f"sumo.depart_lane, depart_pos_m (agent {vid!r}: lane {s['depart_lane']}, {pos:g} m)"
         )
+        with sumo_errors(where):
+            conn.vehicle.add(
+                vid,
+                route,
+                typeID=vtype,
+                depart="now",
+                departLane=str(s["depart_lane"]),
+                departPos=repr(pos),
+                departSpeed="0",
+            )
         ids.append(vid)
     return ids
 
@@ -146,53 +153,55 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, log=None) -> RunResult:
     wall0 = time.perf_counter()
     progress = Progress(scenario.duration_s, quiet, label=f"run {scenario.name}")
     try:
-        if "vehicles" in s:  # the route files' own vehicles
-            ids = list(s["vehicles"])
-            _check_in_route_files(ids, s["route_files"])
-            _wait_for_departure(conn, ids[:1], timeout_s=scenario.duration_s)
-        else:
-            ids = _add_agents(conn, scenario)
-            _wait_for_departure(conn, ids)
-        for vid in ids[:1] if "vehicles" in s else ids:
-            conn.vehicle.setSpeedMode(vid, 0)
-            conn.vehicle.setLaneChangeMode(vid, 0)
-        if scenario.initial is not None:
-            write_poses(conn, ids, scenario.initial, scenario.agents.length_m)
-            conn.simulationStep()
-        formation = scenario.formation
-        if s["follow_route"]:
-            if "route" in s:
-                edges = list(conn.route.getEdges(s["route"]))
-            elif "route_edges" in s:
-                edges = list(s["route_edges"])
-            else:  # the route of the first listed vehicle
-                edges = list(conn.vehicle.getRoute(ids[0]))
-            formation = path_formation_for(
+        # start-up: whatever SUMO refuses here is one line naming SUMO's reason
+        with sumo_errors("sumo (starting the run)"):
+            if "vehicles" in s:  # the route files' own vehicles
+                ids = list(s["vehicles"])
+                _check_in_route_files(ids, s["route_files"])
+                _wait_for_departure(conn, ids[:1], timeout_s=scenario.duration_s)
+            else:
+                ids = _add_agents(conn, scenario)
+                _wait_for_departure(conn, ids)
+            for vid in ids[:1] if "vehicles" in s else ids:
+                conn.vehicle.setSpeedMode(vid, 0)
+                conn.vehicle.setLaneChangeMode(vid, 0)
+            if scenario.initial is not None:
+                write_poses(conn, ids, scenario.initial, scenario.agents.length_m)
+                conn.simulationStep()
+            formation = scenario.formation
+            if s["follow_route"]:
+                if "route" in s:
+                    edges = list(conn.route.getEdges(s["route"]))
+                elif "route_edges" in s:
+                    edges = list(s["route_edges"])
+                else:  # the route of the first listed vehicle
+                    edges = list(conn.vehicle.getRoute(ids[0]))
+                formation = path_formation_for(
+                    conn,
+                    formation,
+                    edges,
+                    formation.speed_mps,
+                    s["path_lane_index"],
+                    leader_xy=tuple(read_poses(conn, ids[:1])[0, :2]),
+                )
+            recorder = Recorder(out_dir)
+            ag = scenario.agents
+            given = scenario.raw.get("agents", {})
+            platoon = Platoon(
                 conn,
                 formation,
-                edges,
-                formation.speed_mps,
-                s["path_lane_index"],
-                leader_xy=tuple(read_poses(conn, ids[:1])[0, :2]),
+                scenario.params,
+                vehicles=ids,
+                check_known="vehicles" not in s,  # checked against the route files instead
+                comm_range_m=ag.comm_range_m,
+                sensing_range_m=ag.sensing_range_m,
+                max_speed_mps=ag.max_speed_mps if "max_speed_mps" in given else None,
+                max_turn_rate_radps=ag.max_turn_rate_radps,
+                obstacles=scenario.obstacles,
+                polygon_obstacles=s["polygon_obstacles"],
+                recorder=recorder,
+                log=log,
             )
-        recorder = Recorder(out_dir)
-        ag = scenario.agents
-        given = scenario.raw.get("agents", {})
-        platoon = Platoon(
-            conn,
-            formation,
-            scenario.params,
-            vehicles=ids,
-            check_known="vehicles" not in s,  # checked against the route files instead
-            comm_range_m=ag.comm_range_m,
-            sensing_range_m=ag.sensing_range_m,
-            max_speed_mps=ag.max_speed_mps if "max_speed_mps" in given else None,
-            max_turn_rate_radps=ag.max_turn_rate_radps,
-            obstacles=scenario.obstacles,
-            polygon_obstacles=s["polygon_obstacles"],
-            recorder=recorder,
-            log=log,
-        )
         steps = math.ceil(scenario.duration_s / scenario.step_s - 1e-9)
         with stop_at_step_end() as stop:
             for k in range(steps + 1):

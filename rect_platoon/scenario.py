@@ -13,7 +13,7 @@ poses (explicit: one [x_m, y_m, heading_rad] per agent).
 ``[controller]`` the fields of :class:`rect_platoon.core.model.ControlParams`.
 ``[[obstacles]]`` kind "rect" (x_m, y_m, heading_rad, length_m, width_m) or "circle"
 (x_m, y_m, radius_m), optional id, optional vx_mps, vy_mps (a constant velocity).
-``[sumo]`` makes it a SUMO co-simulation (see :data:`SUMO_KEYS`); file paths in it are
+``[sumo]`` makes it a SUMO co-simulation (see :data:`SUMO_FIELDS`); file paths in it are
 relative to the scenario file. With it, ``agents.initial`` may be "sumo": the vehicles start
 where SUMO inserts them.
 ``scenario.extends``: the path of a scenario this one builds on; its tables are merged key by
@@ -22,14 +22,14 @@ key (this file wins; an ``[[obstacles]]`` list here replaces the base's).
 
 from __future__ import annotations
 
-import dataclasses
+import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .core.formations import TRANSLATING, Formation
+from .core.formations import KINDS, TRANSLATING, Formation
 from .core.model import Agents, ControlParams, Obstacles
 from .metrics import obstacle_gaps, pair_gaps
 
@@ -38,95 +38,282 @@ class ScenarioError(ValueError):
     """A scenario file that cannot be used; the message names the file and the field."""
 
 
-_SCENARIO_KEYS = {
-    "name": str,
-    "duration_s": float,
-    "step_s": float,
-    "seed": int,
-    "record_every": int,
-    "extends": str,
-}
-SUMO_KEYS = {
-    "net_file": str,  # the network (required)
-    "route_files": list,  # SUMO route files (traffic, persons, parked cars, the vType)
-    "additional_files": list,  # SUMO additional files (parking areas, polygons)
-    "sumo_args": list,  # more SUMO command-line options, as a list of strings
-    "api": str,  # "libsumo" (default), "traci", or "traci-gui" (sumo-gui through traci)
-    "vtype": str,  # the agents' vType: one in the route files, or made from agents.length_m
-    "route": str,  # a route ID in the route files for the agents to depart on ...
-    "route_edges": list,  # ... or the edges of that route
-    "vehicle_prefix": str,  # agent IDs: prefix + index (default "agent")
-    "vehicles": list,  # instead: control these vehicles of the route files (in slot order)
-    "depart_lane": int,  # lane index the agents depart on
-    "depart_pos_m": float,  # departPos of agent 0; the others behind it
-    "depart_spacing_m": float,  # distance between consecutive agents' departPos
-    "follow_route": bool,  # the formation moves along the route (a road-following reference)
-    "path_lane_index": int,  # the lane the road-following path runs along
-    "polygon_obstacles": bool,  # SUMO's polygons are obstacles (default true)
-    "fcd_output": bool,  # write SUMO's FCD output (fcd.xml) into the run folder
-}
+# ----- what every field may hold --------------------------------------------------------------
+# One table says, for every field of every section, its type and its range; every number a
+# scenario file, a sweep or the command line gives goes through it before anything runs.
+MAX_STEPS = 10_000_000  # outer steps of a run, and its nominal sub-steps (about hours of CPU)
+MAX_COORD_M = 1e7  # |x|, |y| of any position (a k-d tree over 1e308 overflows)
+MAX_ANGLE_RAD = 1e3  # |heading| (a few hundred turns; beyond, sin and cos lose all precision)
+MAX_AGENTS = 100_000
+MEMORY_LIMIT_BYTES = 4 * 2**30  # what a run may need by the estimate of memory_estimate_bytes
+SUMO_MIN_STEP_S = 0.001  # SUMO counts time in milliseconds: its step is a multiple of this
 
 
-class _PerAgent:
-    """Marks a field given as one number for every agent or a list of one per agent."""
+@dataclass(frozen=True)
+class Rule:
+    """What one field may hold.
+
+    ``kind``: "number" (finite, int or float), "integer", "text", "flag" (true or false),
+    "texts" (a list of strings) or "rows" (a list of [x_m, y_m, heading_rad]). Numbers lie in
+    [lo, hi] (``open_lo``/``open_hi`` exclude the ends); ``per_agent``: a list of one such number
+    per agent is taken too; ``choices``: the strings a text may be; ``nonempty``: a list needs
+    at least one item.
+    """
+
+    kind: str
+    lo: float = -math.inf
+    hi: float = math.inf
+    open_lo: bool = False
+    open_hi: bool = False
+    unit: str = ""
+    choices: tuple = ()
+    per_agent: bool = False
+    nonempty: bool = False
+
+    def expected(self) -> str:
+        """The rule in words, for the error message."""
+        if self.kind in ("number", "integer"):
+            text = _number_words(self)
+            return f"{text} or a list of one per agent" if self.per_agent else text
+        if self.kind == "text":
+            if self.choices:
+                return "one of " + ", ".join(repr(c) for c in self.choices)
+            return "a string"
+        if self.kind == "flag":
+            return "true or false"
+        if self.kind == "texts":
+            return "a non-empty list of strings" if self.nonempty else "a list of strings"
+        return (
+            f"rows of [x_m, y_m, heading_rad], finite, |x_m|, |y_m| <= {MAX_COORD_M:g}, "
+            f"|heading_rad| <= {MAX_ANGLE_RAD:g}"
+        )
+
+    def parse(self, value):
+        """``value`` as the scenario holds it (numbers as float); ValueError if it breaks
+        the rule."""
+        if self.kind in ("number", "integer"):
+            if self.per_agent and isinstance(value, list):
+                if not value:
+                    raise ValueError
+                return [self._number(v) for v in value]
+            return self._number(value)
+        if self.kind == "text":
+            if not isinstance(value, str) or (self.choices and value not in self.choices):
+                raise ValueError
+            return value
+        if self.kind == "flag":
+            if not isinstance(value, bool):
+                raise ValueError
+            return value
+        if self.kind == "texts":
+            ok = isinstance(value, list) and all(isinstance(v, str) for v in value)
+            if not ok or (self.nonempty and not value):
+                raise ValueError
+            return list(value)
+        return _rows(value)
+
+    def _number(self, v):
+        if isinstance(v, bool) or not isinstance(
+            v, int if self.kind == "integer" else (int, float)
+        ):
+            raise ValueError
+        if not math.isfinite(v):
+            raise ValueError
+        low_ok = v > self.lo if self.open_lo else v >= self.lo
+        high_ok = v < self.hi if self.open_hi else v <= self.hi
+        if not (low_ok and high_ok):
+            raise ValueError
+        return v if self.kind == "integer" else float(v)
 
 
-PER_AGENT = _PerAgent
-_AGENT_KEYS = {
-    "count": int,
-    "length_m": PER_AGENT,
-    "width_m": PER_AGENT,
-    "comm_range_m": PER_AGENT,
-    "sensing_range_m": PER_AGENT,
-    "max_speed_mps": PER_AGENT,
-    "max_turn_rate_radps": PER_AGENT,
-    "initial": str,
-    "initial_radius_m": float,
-    "poses": list,
-}
-_OBSTACLE_KEYS = {
-    "rect": {
-        "kind": str,
-        "id": str,
-        "x_m": float,
-        "y_m": float,
-        "heading_rad": float,
-        "length_m": float,
-        "width_m": float,
-        "vx_mps": float,
-        "vy_mps": float,
-    },
-    "circle": {
-        "kind": str,
-        "id": str,
-        "x_m": float,
-        "y_m": float,
-        "radius_m": float,
-        "vx_mps": float,
-        "vy_mps": float,
-    },
-}
-_OPTIONAL_OBSTACLE_KEYS = ("kind", "id", "heading_rad", "vx_mps", "vy_mps")
-_SECTIONS = ("scenario", "agents", "formation", "controller", "obstacles", "sumo")
+def _number_words(rule: Rule) -> str:
+    what = "an integer" if rule.kind == "integer" else "a finite number"
+    unit = f" {rule.unit}" if rule.unit else ""
+    lo, hi = (str(v) if isinstance(v, int) else f"{v:g}" for v in (rule.lo, rule.hi))
+    if rule.lo == -rule.hi and not (rule.open_lo or rule.open_hi):
+        return f"{what} with |value| <= {hi}{unit}"
+    left = "(" if rule.open_lo else "["
+    right = ")" if rule.open_hi else "]"
+    return f"{what} in {left}{lo}, {hi}{right}{unit}"
 
 
-def _field_types(cls) -> dict[str, type]:
-    out = {}
-    for f in dataclasses.fields(cls):
-        t = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
-        if "tuple" in t:
-            out[f.name] = list
-        elif t.startswith("int"):
-            out[f.name] = int
-        elif t.startswith("str"):
-            out[f.name] = str
-        else:
-            out[f.name] = float
+def _rows(value) -> list:
+    if not isinstance(value, list):
+        raise ValueError
+    out = []
+    for row in value:
+        if not isinstance(row, list) or len(row) != 3:
+            raise ValueError
+        x, y, h = (_COORD.parse(row[0]), _COORD.parse(row[1]), _ANGLE.parse(row[2]))
+        out.append([x, y, h])
     return out
 
 
-_FORMATION_KEYS = {k: v for k, v in _field_types(Formation).items() if k != "n"}
-_CONTROLLER_KEYS = _field_types(ControlParams)
+def _num(lo, hi, unit="", **kw) -> Rule:
+    return Rule("number", lo, hi, unit=unit, **kw)
+
+
+def _positive(hi, unit="", **kw) -> Rule:
+    return Rule("number", 0.0, hi, open_lo=True, unit=unit, **kw)
+
+
+_TEXT = Rule("text")
+_FLAG = Rule("flag")
+_TEXTS = Rule("texts")
+_COORD = _num(-MAX_COORD_M, MAX_COORD_M, "m")
+_ANGLE = _num(-MAX_ANGLE_RAD, MAX_ANGLE_RAD, "rad")
+_SPEED = _num(-1e3, 1e3, "m/s")
+# gains and distances far below the paper's switch the repulsion off in effect (measured:
+# k_agent or b_agent = 1e-300 let two agents touch); 1e-12 and 1 mm still keep them apart
+_GAIN = _num(1e-12, 1e12)
+_DISTANCE = _num(1e-3, 1e3, "m")
+
+SCENARIO_FIELDS = {
+    "name": _TEXT,
+    "duration_s": _positive(1e7, "s"),
+    "step_s": _num(1e-4, 3600.0, "s"),
+    "seed": Rule("integer", 0, 2**31 - 1),  # SUMO's --seed is a C int
+    "record_every": Rule("integer", 1, MAX_STEPS),
+    "extends": _TEXT,
+}
+AGENT_FIELDS = {
+    "count": Rule("integer", 1, MAX_AGENTS),
+    "length_m": _num(0.01, 1e3, "m", per_agent=True),
+    "width_m": _num(0.01, 1e3, "m", per_agent=True),
+    "comm_range_m": _positive(1e6, "m", per_agent=True),
+    "sensing_range_m": _positive(1e6, "m", per_agent=True),
+    "max_speed_mps": _positive(1e4, "m/s", per_agent=True),
+    "max_turn_rate_radps": _positive(1e4, "rad/s", per_agent=True),
+    "initial": Rule("text", choices=("paper", "circle", "explicit", "sumo")),
+    "initial_radius_m": _positive(1e6, "m"),
+    "poses": Rule("rows"),
+}
+FORMATION_FIELDS = {
+    "kind": Rule("text", choices=(*KINDS, "antipodal")),
+    "speed_mps": _SPEED,
+    "heading_rad": _ANGLE,
+    "origin_x_m": _COORD,
+    "origin_y_m": _COORD,
+    "spacing_m": _positive(1e4, "m"),
+    "first_offset_m": _COORD,
+    "inner_count": Rule("integer", 0, MAX_AGENTS),
+    "inner_radius_m": _positive(1e6, "m"),
+    "outer_radius_m": _positive(1e6, "m"),
+    "radius_m": _positive(1e6, "m"),
+    "radius_step_m": _num(0.0, 1e4, "m"),
+    "omega_radps": _num(-100.0, 100.0, "rad/s"),
+    "v_angle_rad": _num(0.0, math.pi, "rad"),
+    "points": Rule("rows"),
+}
+CONTROLLER_FIELDS = {
+    "c1": _GAIN,
+    "k1": _GAIN,
+    "c2": _GAIN,
+    "k2": _GAIN,
+    "k_agent": _GAIN,
+    "a_agent": _num(0.0, 1e4, "m^2"),
+    "b_agent": _num(1e-6, 1e4, "m^2"),
+    "k_obstacle": _GAIN,
+    "a_obstacle": _num(0.0, 1e4, "m^2"),
+    "b_obstacle": _num(1e-6, 1e4, "m^2"),
+    "smooth_order": Rule("integer", 1, 10),
+    "mu_m": _DISTANCE,
+    "mu_obstacle_m": _DISTANCE,
+    "eps_m": _DISTANCE,
+    "eta_m": _DISTANCE,
+    "yield_rule": Rule("text", choices=("strict", "paper")),
+    "agent_engagement": Rule("text", choices=("stuck", "distance")),
+    "stall_time_s": _num(1e-3, 1e6, "s"),
+    "stuck_distance_m": _DISTANCE,
+    "lookahead_s": _num(1e-3, 1e4, "s"),
+    "guard_fraction": _positive(1.0, open_hi=True),
+    "max_substep_s": _num(1e-6, 3600.0, "s"),
+    "min_substep_s": _num(1e-6, 3600.0, "s"),
+    "kernel": Rule("text", choices=("auto", "numba", "numpy")),
+}
+OBSTACLE_FIELDS = {
+    "kind": Rule("text", choices=("rect", "circle")),
+    "id": _TEXT,
+    "x_m": _COORD,
+    "y_m": _COORD,
+    "heading_rad": _ANGLE,
+    "length_m": _positive(1e5, "m"),
+    "width_m": _positive(1e5, "m"),
+    "radius_m": _positive(1e5, "m"),
+    "vx_mps": _SPEED,
+    "vy_mps": _SPEED,
+}
+SUMO_FIELDS = {
+    "net_file": _TEXT,  # the network (required)
+    "route_files": _TEXTS,  # SUMO route files (traffic, persons, parked cars, the vType)
+    "additional_files": _TEXTS,  # SUMO additional files (parking areas, polygons)
+    "sumo_args": _TEXTS,  # more SUMO command-line options, as a list of strings
+    "api": Rule("text", choices=("libsumo", "traci", "traci-gui")),  # traci-gui: sumo-gui
+    "vtype": _TEXT,  # the agents' vType: one in the route files, or made from agents.length_m
+    "route": _TEXT,  # a route ID in the route files for the agents to depart on ...
+    "route_edges": Rule("texts", nonempty=True),  # ... or the edges of that route
+    "vehicle_prefix": _TEXT,  # agent IDs: prefix + index (default "agent")
+    "vehicles": Rule("texts", nonempty=True),  # instead: these vehicles of the route files
+    "depart_lane": Rule("integer", 0, 1000),  # lane index the agents depart on
+    "depart_pos_m": _num(0.0, MAX_COORD_M, "m"),  # departPos of agent 0; the others behind it
+    "depart_spacing_m": _positive(1e4, "m"),  # distance between consecutive departPos
+    "follow_route": _FLAG,  # the formation moves along the route (a road-following reference)
+    "path_lane_index": Rule("integer", 0, 1000),  # the lane the road-following path runs along
+    "polygon_obstacles": _FLAG,  # SUMO's polygons are obstacles (default true)
+    "fcd_output": _FLAG,  # write SUMO's FCD output (fcd.xml) into the run folder
+}
+FIELDS = {
+    "scenario": SCENARIO_FIELDS,
+    "agents": AGENT_FIELDS,
+    "formation": FORMATION_FIELDS,
+    "controller": CONTROLLER_FIELDS,
+    "obstacles": OBSTACLE_FIELDS,
+    "sumo": SUMO_FIELDS,
+}
+_OBSTACLE_KEYS = {
+    "rect": ("kind", "id", "x_m", "y_m", "heading_rad", "length_m", "width_m", "vx_mps", "vy_mps"),
+    "circle": ("kind", "id", "x_m", "y_m", "radius_m", "vx_mps", "vy_mps"),
+}
+_OPTIONAL_OBSTACLE_KEYS = ("kind", "id", "heading_rad", "vx_mps", "vy_mps")
+_SECTIONS = tuple(FIELDS)
+# SUMO options a scenario may not pass in sumo_args: they make SUMO wait for a TraCI client
+# (a hang), print and quit instead of simulating, or contradict what the scenario sets
+_FORBIDDEN_SUMO_ARGS = {
+    "--remote-port": "SUMO would wait for a TraCI client",
+    "--num-clients": "SUMO would wait for more TraCI clients",
+    "-c": "the scenario gives SUMO its inputs",
+    "--configuration-file": "the scenario gives SUMO its inputs",
+    "--step-length": "set scenario.step_s",
+    "--seed": "set scenario.seed",
+    "-?": "SUMO would print its help and not simulate",
+    "--help": "SUMO would print its help and not simulate",
+    "-V": "SUMO would print its version and not simulate",
+    "--version": "SUMO would print its version and not simulate",
+    "-C": "SUMO would save its configuration and not simulate",
+    "--save-configuration": "SUMO would save its configuration and not simulate",
+    "--save-template": "SUMO would save a template and not simulate",
+    "--save-schema": "SUMO would save a schema and not simulate",
+}
+
+
+def show(value, limit: int = 60) -> str:
+    """A value as an error message shows it: repr, shortened."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def check_field(path, field: str, value, where: str | None = None):
+    """The value of ``field`` ("section.key") checked against its rule, as the scenario holds
+    it. A value that breaks the rule is a :class:`ScenarioError`
+    ``path: where: got value, expected what`` (``where`` defaults to the field)."""
+    section, _, key = field.partition(".")
+    rule = FIELDS[section][key]
+    try:
+        return rule.parse(value)
+    except ValueError:
+        raise ScenarioError(
+            f"{path}: {where or field}: got {show(value)}, expected {rule.expected()}"
+        ) from None
 
 
 @dataclass(frozen=True)
@@ -148,15 +335,18 @@ class Scenario:
     sumo: dict | None = None  # the validated [sumo] table, paths resolved; None: kinematic
 
     def with_overrides(self, seed=None, duration_s=None, step_s=None) -> Scenario:
-        """The same scenario with command-line overrides (the random start redrawn for a seed)."""
+        """The same scenario with command-line overrides (the random start redrawn for a seed);
+        each is checked like the file's own value, the error naming its flag."""
         raw = {k: dict(v) if isinstance(v, dict) else v for k, v in self.raw.items()}
         sc = raw.setdefault("scenario", {})
-        if seed is not None:
-            sc["seed"] = seed
-        if duration_s is not None:
-            sc["duration_s"] = duration_s
-        if step_s is not None:
-            sc["step_s"] = step_s
+        for flag, key, value in (
+            ("--seed", "seed", seed),
+            ("--duration", "duration_s", duration_s),
+            ("--step", "step_s", step_s),
+        ):
+            if value is not None:
+                where = f"{flag} (scenario.{key})"
+                sc[key] = check_field(self.path, f"scenario.{key}", value, where=where)
         return build(raw, self.path)
 
 
@@ -164,11 +354,13 @@ def load(path, _seen=None) -> Scenario:
     """Read and validate a scenario file."""
     path = str(path)
     try:
-        text = Path(path).read_text()
+        text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ScenarioError(f"{path}: no such scenario file") from None
     except OSError as e:
         raise ScenarioError(f"{path}: cannot read: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{path}: {not_utf8(e)}") from None
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -186,6 +378,11 @@ def load(path, _seen=None) -> Scenario:
         raw = _merge(base_raw, raw)
         raw["scenario"].pop("extends", None)
     return build(raw, path)
+
+
+def not_utf8(e: UnicodeDecodeError) -> str:
+    """What is wrong with a file that is not UTF-8 text, in words."""
+    return f"not UTF-8 text (byte 0x{e.object[e.start]:02x} at offset {e.start}); TOML is UTF-8"
 
 
 def _absolute_sumo_paths(raw: dict, path) -> None:
@@ -211,34 +408,18 @@ def _merge(base: dict, top: dict) -> dict:
     return out
 
 
-def _check(path, section, table, keys):
+def _check(path, section, table, rules, where=None):
+    """Every key of a table checked against its rule; the values as the scenario holds them."""
+    where = where or section
     if not isinstance(table, dict):
-        raise ScenarioError(f"{path}: [{section}]: expected a table")
+        raise ScenarioError(f"{path}: [{where}]: expected a table")
     out = {}
     for key, value in table.items():
-        where = f"{path}: {section}.{key}"
-        if key not in keys:
-            raise ScenarioError(f"{where}: unknown key (expected one of {', '.join(sorted(keys))})")
-        want = keys[key]
-        if want is PER_AGENT:
-            items = value if isinstance(value, list) else [value]
-            if not items or any(
-                isinstance(v, bool) or not isinstance(v, (int, float)) for v in items
-            ):
-                raise ScenarioError(
-                    f"{where}: expected a number or a list of one number per agent, got {value!r}"
-                )
-            value = [float(v) for v in items] if isinstance(value, list) else float(value)
-        elif want is float:
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ScenarioError(f"{where}: expected a number, got {value!r}")
-            value = float(value)
-        elif want is int:
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ScenarioError(f"{where}: expected an integer, got {value!r}")
-        elif not isinstance(value, want):
-            raise ScenarioError(f"{where}: expected a {want.__name__}, got {value!r}")
-        out[key] = value
+        if key not in rules:
+            raise ScenarioError(
+                f"{path}: {where}.{key}: unknown key (expected one of {', '.join(sorted(rules))})"
+            )
+        out[key] = check_field(path, f"{section}.{key}", value, where=f"{where}.{key}")
     return out
 
 
@@ -257,39 +438,25 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
             raise ScenarioError(
                 f"{path}: [{section}]: unknown section (expected one of {', '.join(_SECTIONS)})"
             )
-    sc = _check(path, "scenario", raw.get("scenario", {}), _SCENARIO_KEYS)
-    ag = _check(path, "agents", raw.get("agents", {}), _AGENT_KEYS)
-    fo = _check(path, "formation", raw.get("formation", {}), _FORMATION_KEYS)
-    co = _check(path, "controller", raw.get("controller", {}), _CONTROLLER_KEYS)
+    sc = _check(path, "scenario", raw.get("scenario", {}), SCENARIO_FIELDS)
+    ag = _check(path, "agents", raw.get("agents", {}), AGENT_FIELDS)
+    fo = _check(path, "formation", raw.get("formation", {}), FORMATION_FIELDS)
+    co = _check(path, "controller", raw.get("controller", {}), CONTROLLER_FIELDS)
+    sumo = _sumo(path, raw["sumo"]) if "sumo" in raw else None
 
-    def positive(section, table, key, default=None):
-        v = table.get(key, default)
-        bad = v is None or any(not x > 0 for x in (v if isinstance(v, list) else [v]))
-        if bad:
-            raise ScenarioError(f"{path}: {section}.{key}: expected a positive number, got {v!r}")
-        return v
-
-    duration = positive("scenario", sc, "duration_s", 30.0)
-    step = positive("scenario", sc, "step_s", 0.05)
-    record_every = positive("scenario", sc, "record_every", 1)
+    duration = sc.get("duration_s", 30.0)
+    step = sc.get("step_s", 0.05)
+    record_every = sc.get("record_every", 1)
     seed = sc.get("seed", 0)
-    n = positive("agents", ag, "count", 15)
-    length = positive("agents", ag, "length_m", 3.0)
-    width = positive("agents", ag, "width_m", 1.0)
+    n = ag.get("count", 15)
+    length = ag.get("length_m", 3.0)
+    width = ag.get("width_m", 1.0)
     for key, value in ag.items():
-        if isinstance(value, list) and _AGENT_KEYS[key] is PER_AGENT and len(value) != n:
+        if isinstance(value, list) and AGENT_FIELDS[key].per_agent and len(value) != n:
             raise ScenarioError(
                 f"{path}: agents.{key}: expected {n} values (agents.count), got {len(value)}"
             )
-    for key in (
-        "comm_range_m",
-        "sensing_range_m",
-        "max_speed_mps",
-        "max_turn_rate_radps",
-        "initial_radius_m",
-    ):
-        if key in ag:
-            positive("agents", ag, key)
+    _check_step_counts(path, duration, step, co.get("max_substep_s", 0.05), sumo is not None)
 
     try:
         params = ControlParams(**co)
@@ -309,7 +476,6 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
     except ValueError as e:
         raise ScenarioError(f"{path}: agents.{e}") from None
 
-    sumo = _sumo(path, raw["sumo"]) if "sumo" in raw else None
     if sumo is not None and "vehicles" in sumo:
         if len(sumo["vehicles"]) != n:
             got = len(sumo["vehicles"])
@@ -333,21 +499,14 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
         r = ag.get("initial_radius_m", 30.0)
         ang = 2 * np.pi * np.arange(n) / n
         initial = np.column_stack([r * np.cos(ang), r * np.sin(ang), ang + np.pi])
-    elif initial_kind == "explicit":
+    else:  # "explicit"
         poses = ag.get("poses")
-        try:
-            initial = np.asarray(poses, dtype=float)
-        except (TypeError, ValueError):
-            initial = None
-        if initial is None or initial.shape != (n, 3) or not np.all(np.isfinite(initial)):
+        initial = np.asarray(poses if poses is not None else [], dtype=float)
+        if initial.shape != (n, 3):
             raise ScenarioError(
-                f"{path}: agents.poses: expected {n} rows of [x_m, y_m, heading_rad], got {poses!r}"
+                f"{path}: agents.poses: got {show(poses)}, expected {n} rows of "
+                "[x_m, y_m, heading_rad] (agents.count)"
             )
-    else:
-        raise ScenarioError(
-            f"{path}: agents.initial: expected 'paper', 'circle', 'explicit' or 'sumo', "
-            f"got {initial_kind!r}"
-        )
 
     kind = fo.pop("kind", "line")
     if kind == "antipodal" and initial is None:
@@ -356,12 +515,7 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
         fo["points"] = [(-x, -y, h) for x, y, h in initial]
         kind = "points"
     if "points" in fo:
-        try:
-            fo["points"] = tuple(tuple(float(v) for v in row) for row in fo["points"])
-        except (TypeError, ValueError):
-            raise ScenarioError(
-                f"{path}: formation.points: expected rows of [x_m, y_m, heading_rad]"
-            ) from None
+        fo["points"] = tuple(tuple(row) for row in fo["points"])
     try:
         formation = Formation(kind=kind, n=n, **fo)
     except (TypeError, ValueError) as e:
@@ -372,7 +526,13 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
             f"{path}: formation.kind: a road-following formation is a translating shape "
             f"({', '.join(TRANSLATING)}), got {kind!r}"
         )
+    if sumo is not None and sumo["follow_route"] and formation.speed_mps < 0:
+        raise ScenarioError(
+            f"{path}: formation.speed_mps: got {show(formation.speed_mps)}, expected a "
+            "speed >= 0 (a road-following formation moves forward along its route)"
+        )
     obstacles = _obstacles(path, raw.get("obstacles", []))
+    _check_memory(path, agents, initial)
     if initial is not None:
         _check_initial_overlaps(path, initial, agents, obstacles)
     return Scenario(
@@ -392,9 +552,77 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
     )
 
 
+def _check_step_counts(path, duration_s, step_s, max_substep_s, sumo: bool) -> None:
+    """The run must take a sane number of steps and sub-steps (step_s = 1e-9 hangs)."""
+    if sumo and abs(step_s / SUMO_MIN_STEP_S - round(step_s / SUMO_MIN_STEP_S)) > 1e-6:
+        raise ScenarioError(
+            f"{path}: scenario.step_s: got {show(step_s)}, expected a multiple of "
+            f"{SUMO_MIN_STEP_S:g} s (SUMO counts time in milliseconds)"
+        )
+    steps = math.ceil(duration_s / step_s - 1e-9)
+    if steps > MAX_STEPS:
+        raise ScenarioError(
+            f"{path}: scenario.step_s: got {show(step_s)}, expected at least "
+            f"{duration_s / MAX_STEPS:g} s (scenario.duration_s / step_s = {steps:.3g} steps, "
+            f"at most {MAX_STEPS:.0e})"
+        )
+    # every step is cut into sub-steps of at most max_substep_s (a SUMO step is never shorter
+    # than step_s; the kinematic run's last one may be)
+    substeps = steps * math.ceil(min(step_s, duration_s) / max_substep_s - 1e-9)
+    if substeps > MAX_STEPS:
+        raise ScenarioError(
+            f"{path}: controller.max_substep_s: got {show(max_substep_s)}, expected a longer "
+            f"sub-step: the run would take {substeps:.3g} sub-steps (at most {MAX_STEPS:.0e}; "
+            "or shorten scenario.duration_s)"
+        )
+
+
+# bytes a run needs per agent and per pair of agents within communication range: a controller
+# step measured about 1 kB a pair (peak RSS, numpy kernel, 4000 and 20000 agents on a grid,
+# 4e4 to 5e5 pairs); doubled for the neighbour list's margin and the records
+BYTES_PER_AGENT = 10_000
+BYTES_PER_PAIR = 2_000
+
+
+def memory_estimate_bytes(agents: Agents, initial) -> float:
+    """About the memory a run of these agents needs: the pairs within communication range at
+    the start cost most (all pairs where the start is not known, as when SUMO places them)."""
+    n = agents.n
+    if initial is None:
+        pairs = n * (n - 1) / 2
+    else:
+        pairs = _pairs_bound(np.asarray(initial)[:, :2], float(agents.comm_range_m.max()))
+    return BYTES_PER_AGENT * n + BYTES_PER_PAIR * pairs
+
+
+def _pairs_bound(xy: np.ndarray, radius_m: float) -> float:
+    """At least the number of point pairs within ``radius_m``, in O(n log n) time and O(n)
+    memory: the pairs of points in the same or neighbouring cells of a ``radius_m`` grid."""
+    cell = np.floor((xy - xy.min(axis=0)) / radius_m).astype(np.int64)
+    key = cell[:, 0] * (2**32) + cell[:, 1]
+    cells, count = np.unique(key, return_counts=True)
+    near = np.zeros(len(cells))
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            other = cells + dx * (2**32) + dy
+            k = np.clip(np.searchsorted(cells, other), 0, len(cells) - 1)
+            near += np.where(cells[k] == other, count[k], 0)
+    return float((count * near).sum() - len(xy)) / 2
+
+
+def _check_memory(path, agents: Agents, initial) -> None:
+    need = memory_estimate_bytes(agents, initial)
+    if need > MEMORY_LIMIT_BYTES:
+        raise ScenarioError(
+            f"{path}: agents.count: got {agents.n}, expected fewer agents (or fewer within "
+            f"agents.comm_range_m of each other at the start): the run would need about "
+            f"{need / 2**30:.3g} GiB (at most {MEMORY_LIMIT_BYTES / 2**30:g} GiB)"
+        )
+
+
 def _sumo(path, table) -> dict:
     """Validate [sumo]; resolve its file paths against the scenario file's folder."""
-    t = _check(path, "sumo", table, SUMO_KEYS)
+    t = _check(path, "sumo", table, SUMO_FIELDS)
     here = Path(path).parent
     out = {
         "route_files": [],
@@ -414,9 +642,13 @@ def _sumo(path, table) -> dict:
     }
     if "net_file" not in t:
         raise ScenarioError(f"{path}: sumo.net_file: missing")
-    for key in ("route_files", "additional_files", "sumo_args", "route_edges"):
-        if key in out and not all(isinstance(v, str) for v in out[key]):
-            raise ScenarioError(f"{path}: sumo.{key}: expected a list of strings")
+    for arg in out["sumo_args"]:
+        option = arg.partition("=")[0]
+        if option in _FORBIDDEN_SUMO_ARGS:
+            raise ScenarioError(
+                f"{path}: sumo.sumo_args: got {show(arg)}, expected no {option} "
+                f"({_FORBIDDEN_SUMO_ARGS[option]})"
+            )
     for key in ("net_file", "route_files", "additional_files"):
         files = [out[key]] if key == "net_file" else out[key]
         resolved = []
@@ -426,19 +658,11 @@ def _sumo(path, table) -> dict:
                 raise ScenarioError(f"{path}: sumo.{key}: no such file {f!r} (looked for {p})")
             resolved.append(str(p))
         out[key] = resolved[0] if key == "net_file" else resolved
-    if out["api"] not in ("libsumo", "traci", "traci-gui"):
-        raise ScenarioError(
-            f"{path}: sumo.api: expected 'libsumo', 'traci' or 'traci-gui', got {out['api']!r}"
-        )
     if "vehicles" in out:
-        if not out["vehicles"] or not all(isinstance(v, str) for v in out["vehicles"]):
-            raise ScenarioError(f"{path}: sumo.vehicles: expected a list of vehicle IDs")
         if "route" in out and "route_edges" in out:
             raise ScenarioError(f"{path}: sumo.route: expected at most one of route, route_edges")
     elif ("route" in out) == ("route_edges" in out):
         raise ScenarioError(f"{path}: sumo.route: expected exactly one of route, route_edges")
-    if out["depart_spacing_m"] <= 0:
-        raise ScenarioError(f"{path}: sumo.depart_spacing_m: expected a positive distance")
     return out
 
 
@@ -447,24 +671,28 @@ def _obstacles(path, rows) -> Obstacles:
         raise ScenarioError(f"{path}: obstacles: expected an array of tables [[obstacles]]")
     rects, circles, rect_ids, circle_ids = [], [], [], []
     velocity = {"rect": [], "circle": []}
+    first_of = {}
     for k, row in enumerate(rows):
         where = f"obstacles[{k}]"
         if not isinstance(row, dict):
             raise ScenarioError(f"{path}: {where}: expected a table")
         kind = row.get("kind")
-        if kind not in _OBSTACLE_KEYS:
-            raise ScenarioError(f"{path}: {where}.kind: expected 'rect' or 'circle', got {kind!r}")
-        o = _check(path, where, row, _OBSTACLE_KEYS[kind])
-        need = [key for key in _OBSTACLE_KEYS[kind] if key not in _OPTIONAL_OBSTACLE_KEYS]
-        for key in need:
-            if key not in o:
+        if not isinstance(kind, str) or kind not in _OBSTACLE_KEYS:
+            raise ScenarioError(
+                f"{path}: {where}.kind: got {show(kind)}, expected 'rect' or 'circle'"
+            )
+        rules = {key: OBSTACLE_FIELDS[key] for key in _OBSTACLE_KEYS[kind]}
+        o = _check(path, "obstacles", row, rules, where=where)
+        for key in _OBSTACLE_KEYS[kind]:
+            if key not in o and key not in _OPTIONAL_OBSTACLE_KEYS:
                 raise ScenarioError(f"{path}: {where}.{key}: missing")
-        for key in ("length_m", "width_m", "radius_m"):
-            if key in o and not o[key] > 0:
-                raise ScenarioError(
-                    f"{path}: {where}.{key}: expected a positive number, got {o[key]!r}"
-                )
         oid = o.get("id", f"{kind}{k}")
+        if (kind, oid) in first_of:
+            raise ScenarioError(
+                f"{path}: {where}.id: got {show(oid)}, expected an id no other {kind} has "
+                f"(obstacles[{first_of[kind, oid]}] has it)"
+            )
+        first_of[kind, oid] = k
         velocity[kind].append([o.get("vx_mps", 0.0), o.get("vy_mps", 0.0)])
         if kind == "rect":
             rects.append(

@@ -12,6 +12,7 @@ every ``simulationStep``. The headless runner (:mod:`rect_platoon.cosim`) uses t
 
 from __future__ import annotations
 
+import contextlib
 import math
 import shutil
 import sys
@@ -146,17 +147,23 @@ def start(args, api: str = "libsumo", label: str | None = None):
     """Start SUMO with command-line ``args`` (without the binary); returns the connection.
 
     ``api`` is "libsumo" (in-process, one simulation per process) or "traci" (a socket; the
-    only way to drive sumo-gui). A failure (bad network, bad option) is a :class:`SumoError`
-    carrying SUMO's own first error line.
+    only way to drive sumo-gui). A failure (bad network, bad option, no display for sumo-gui)
+    is a :class:`SumoError` carrying SUMO's own reason on one line.
     """
+    if api not in ("libsumo", "traci", "traci-gui"):
+        raise SumoError(f"api: expected 'libsumo', 'traci' or 'traci-gui', got {api!r}")
+    if api == "traci-gui" and _no_display():
+        # sumo-gui would exit at once and traci retry it for a minute, printing every failure
+        raise SumoError(
+            "sumo.api: sumo-gui (api 'traci-gui' or --gui) needs a display, and DISPLAY is "
+            "not set; run headless with api 'libsumo' or 'traci'"
+        )
     binary = sumo_binary(gui=api == "traci-gui")
     _preflight(sumo_binary(), args)
     if api == "libsumo":
         import libsumo as conn
-    elif api in ("traci", "traci-gui"):
-        import traci as conn
     else:
-        raise SumoError(f"api: expected 'libsumo', 'traci' or 'traci-gui', got {api!r}")
+        import traci as conn
     try:
         if api == "libsumo":
             conn.start([binary, *args])
@@ -170,35 +177,68 @@ def start(args, api: str = "libsumo", label: str | None = None):
     return conn
 
 
+def _no_display() -> bool:
+    import os
+
+    if not sys.platform.startswith("linux"):
+        return False  # macOS and Windows need no X display
+    return not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
 _INPUT_OPTIONS = ("-n", "--net-file", "-r", "--route-files", "-a", "--additional-files", "-c")
+# options the preflight leaves out (it sets its own end, writes no FCD, prints no step log),
+# with how many values follow each
+_PREFLIGHT_DROPS = {
+    "-b": 1,
+    "--begin": 1,
+    "-e": 1,
+    "--end": 1,
+    "--fcd-output": 1,
+    "--no-step-log": 0,
+    "--no-warnings": 0,
+    "-W": 0,
+}
+PREFLIGHT_TIMEOUT_S = 300.0
 
 
 def _preflight(binary, args) -> None:
-    """Load the inputs once in a separate sumo process and report its first error.
+    """Load the inputs and options once in a separate sumo process and report its error.
 
     libsumo runs in this process, and a network SUMO cannot parse crashes it (measured with
-    1.28: a truncated .net.xml segfaults sumo and libsumo alike), so the inputs are tried
-    where a crash costs nothing.
+    1.28: a truncated .net.xml segfaults sumo and libsumo alike), and SUMO prints a bad
+    option's reason itself, on several lines; so everything is tried first where a crash costs
+    nothing and SUMO's words can be read.
     """
     import subprocess
 
-    inputs = []
-    for k, a in enumerate(args[:-1]):
-        if a in _INPUT_OPTIONS:
-            inputs += [a, args[k + 1]]
-    if not inputs:
+    if not any(a in _INPUT_OPTIONS for a in args[:-1]):
         return
-    res = subprocess.run(
-        [binary, *inputs, "--end", "0", "--no-step-log", "--no-warnings"],
-        capture_output=True,
-        text=True,
-    )
+    kept, skip = [], 0
+    for a in args:
+        option, eq, _ = a.partition("=")
+        if skip:
+            skip -= 1
+        elif option in _PREFLIGHT_DROPS:
+            skip = 0 if eq else _PREFLIGHT_DROPS[option]
+        else:
+            kept.append(a)
+    try:
+        res = subprocess.run(
+            [binary, *kept, "--end", "0", "--no-step-log", "--no-warnings"],
+            capture_output=True,
+            text=True,
+            timeout=PREFLIGHT_TIMEOUT_S,
+        )
+    except subprocess.TimeoutExpired:
+        raise SumoError(
+            f"SUMO did not load its inputs in {PREFLIGHT_TIMEOUT_S:g} s (an option that makes "
+            "it wait for a TraCI client, such as --remote-port?)"
+        ) from None
     if res.returncode == 0:
         return
-    lines = [ln.strip() for ln in (res.stderr + res.stdout).splitlines() if ln.strip()]
-    errors = [ln for ln in lines if ln.startswith("Error")]
-    if errors:
-        raise SumoError(errors[0].removeprefix("Error: "))
+    message = _first_error(res.stderr + res.stdout)
+    if message:
+        raise SumoError(message)
     net = next((args[k + 1] for k, a in enumerate(args[:-1]) if a in ("-n", "--net-file")), "")
     raise SumoError(
         f"SUMO cannot load its inputs (it crashed with exit code {res.returncode}); "
@@ -206,13 +246,41 @@ def _preflight(binary, args) -> None:
     )
 
 
-def _exceptions():
-    """The exception classes a vehicle that left the simulation raises, for both APIs."""
+def _first_error(text: str) -> str | None:
+    """SUMO's first error with the indented lines that continue it, as one line."""
+    lines = text.splitlines()
+    for k, line in enumerate(lines):
+        if line.startswith("Error: "):
+            parts = [line.removeprefix("Error: ").strip()]
+            for more in lines[k + 1 :]:
+                if not more.startswith(" "):
+                    break
+                parts.append(more.strip())
+            return " ".join(parts)
+    return None
+
+
+@contextlib.contextmanager
+def sumo_errors(field: str):
+    """SUMO's own exceptions raised inside the block become one :class:`SumoError`,
+    ``field: SUMO's message`` (its first line)."""
+    try:
+        yield
+    except SumoError:
+        raise
+    except _exceptions(fatal=True) as e:
+        lines = str(e).strip().splitlines()
+        raise SumoError(f"{field}: {lines[0] if lines else type(e).__name__}") from None
+
+
+def _exceptions(fatal: bool = False):
+    """The exception classes a vehicle that left the simulation raises, for both APIs (and
+    with ``fatal`` those of a simulation that cannot go on)."""
     out = []
+    names = ("TraCIException", "FatalTraCIError") if fatal else ("TraCIException",)
     for name in ("libsumo", "traci"):
         mod = sys.modules.get(name)
-        if mod is not None and hasattr(mod, "TraCIException"):
-            out.append(mod.TraCIException)
+        out += [getattr(mod, cls) for cls in names if hasattr(mod, cls)]
     return tuple(out) or (RuntimeError,)
 
 

@@ -14,7 +14,7 @@ s_if(0) = s_od(0) = 0, whose solution is s_if = s_od for all t; we use s = s_od 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -67,6 +67,12 @@ class Formation:
             raise ValueError(f"kind: expected one of {', '.join(KINDS)}, got {self.kind!r}")
         if self.n < 1:
             raise ValueError(f"n: expected at least 1 agent, got {self.n}")
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name not in ("kind", "n", "points") and v is not None and not np.isfinite(v):
+                raise ValueError(f"{f.name}: expected a finite number, got {v}")
+        if not np.all(np.isfinite(np.asarray(self.points, dtype=float))):
+            raise ValueError("points: expected finite (x, y, phi) rows")
         for name in ("spacing_m", "radius_m", "inner_radius_m", "outer_radius_m"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name}: expected a positive length, got {getattr(self, name)}")

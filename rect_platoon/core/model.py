@@ -10,10 +10,13 @@ import numpy as np
 from .geometry import half_diagonal
 
 
-def _positive(name: str, value: float, strict: bool = True) -> None:
-    bad = not np.all(np.asarray(value) > 0) if strict else not np.all(np.asarray(value) >= 0)
-    if bad:
-        kind = "positive" if strict else "non-negative"
+def _positive(name: str, value: float, strict: bool = True, finite: bool = True) -> None:
+    """``value`` (a number or an array) must be positive (or >= 0), and finite unless not
+    ``finite`` (inf then means no limit); nan never passes."""
+    v = np.asarray(value, dtype=float)
+    bad = not np.all(v > 0) if strict else not np.all(v >= 0)
+    if bad or (finite and not np.all(np.isfinite(v))):
+        kind = ("positive" if strict else "non-negative") + (" finite" if finite else "")
         raise ValueError(f"{name}: expected a {kind} number, got {value}")
 
 
@@ -104,7 +107,7 @@ class ControlParams:
             )
         if self.kernel not in ("auto", "numba", "numpy"):
             raise ValueError(f"kernel: expected 'auto', 'numba' or 'numpy', got {self.kernel!r}")
-        if not 0 < self.guard_fraction < 1:
+        if not 0 < self.guard_fraction < 1:  # nan fails too
             raise ValueError(
                 f"guard_fraction: expected a number in (0, 1), got {self.guard_fraction}"
             )
@@ -145,7 +148,8 @@ class Agents:
             "max_turn_rate_radps",
         ):
             object.__setattr__(self, name, _per_agent(name, getattr(self, name), n))
-            _positive(name, getattr(self, name))
+            # a speed or turn-rate limit of inf is no limit (the default)
+            _positive(name, getattr(self, name), finite=not name.startswith("max_"))
 
     @property
     def n(self) -> int:
@@ -222,6 +226,10 @@ class Obstacles:
             if len(set(keys)) != len(keys):
                 dup = next(k for k in keys if keys.count(k) > 1)
                 raise ValueError(f"{kind}_ids: {dup[1]!r} ({dup[0]}) appears twice")
+        for name, arr in (("rects", rects), ("circles", circles)):
+            if not np.all(np.isfinite(arr)):
+                row = arr[~np.isfinite(arr).all(axis=1)][0]
+                raise ValueError(f"{name}: expected finite numbers, got the row {row}")
         if len(rects) and np.any(rects[:, 3:5] <= 0):
             raise ValueError("rects: expected positive length_m and width_m")
         if len(circles) and np.any(circles[:, 2] <= 0):

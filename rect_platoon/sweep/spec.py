@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scenario import Scenario, ScenarioError, build, load
+from ..scenario import FIELDS, Scenario, ScenarioError, build, check_field, load, not_utf8
 from .layouts import LayoutError, random_obstacles, random_poses
 
 RANDOM_KINDS = ("uniform", "loguniform", "randint", "choice")
@@ -121,11 +121,13 @@ def load_sweep(path) -> Sweep:
     """Read, validate and expand a sweep file (every base scenario is loaded and checked)."""
     path = str(path)
     try:
-        raw = tomllib.loads(Path(path).read_text())
+        raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise SweepError(f"{path}: no such sweep file") from None
     except OSError as e:
         raise SweepError(f"{path}: cannot read: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise SweepError(f"{path}: {not_utf8(e)}") from None
     except tomllib.TOMLDecodeError as e:
         raise SweepError(f"{path}: not valid TOML: {e}") from None
     for key in raw:
@@ -356,17 +358,26 @@ def _expand_group(path, where, name, g, shared, seed, start) -> list[RunSpec]:
             if layout_error is not None:
                 ov["layout_error"] = layout_error
             out.append(RunSpec(run_id, index, name, base, ov, shown))
-    # one build per group catches a misspelt key before any run starts
-    first = next((r for r in out if "layout_error" not in r.overrides), None)
-    if first is not None:
+    # every run is checked as its scenario file would be, before any run starts: each value
+    # against its field's rule (naming the sweep's own field), then the whole scenario
+    for run in out:
+        try:
+            for key in axes:
+                section, _, name = key.partition(".")
+                if name in FIELDS.get(section, {}):
+                    check_field(path, key, run.overrides[key], where=f"{where}.params.{key}")
+        except ScenarioError as e:
+            raise SweepError(str(e)) from None
+        if "layout_error" in run.overrides:
+            continue
         raw = copy.deepcopy(base_sc.raw)
-        for key, v in first.overrides.items():
+        for key, v in run.overrides.items():
             if key != PERSON_FLOWS:
                 _set(raw, key, v)
         try:
             build(raw, base)
         except ScenarioError as e:
-            raise SweepError(f"{path}: {where} (run {first.run_id}): {e}") from None
+            raise SweepError(f"{path}: {where} (run {run.run_id}): {e}") from None
     return out
 
 
