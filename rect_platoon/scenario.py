@@ -47,6 +47,7 @@ MAX_ANGLE_RAD = 1e3  # |heading| (a few hundred turns; beyond, sin and cos lose 
 MAX_AGENTS = 100_000
 MEMORY_LIMIT_BYTES = 4 * 2**30  # what a run may need by the estimate of memory_estimate_bytes
 SUMO_MIN_STEP_S = 0.001  # SUMO counts time in milliseconds: its step is a multiple of this
+SUMO_MAX_STEP_S = 10.0  # one SUMO step moves every vehicle once; its default is 1 s
 
 
 @dataclass(frozen=True)
@@ -554,10 +555,12 @@ def build(raw: dict, path: str = "<scenario>") -> Scenario:
 
 def _check_step_counts(path, duration_s, step_s, max_substep_s, sumo: bool) -> None:
     """The run must take a sane number of steps and sub-steps (step_s = 1e-9 hangs)."""
-    if sumo and abs(step_s / SUMO_MIN_STEP_S - round(step_s / SUMO_MIN_STEP_S)) > 1e-6:
+    ms = step_s / SUMO_MIN_STEP_S
+    if sumo and (abs(ms - round(ms)) > 1e-6 or step_s > SUMO_MAX_STEP_S):
         raise ScenarioError(
             f"{path}: scenario.step_s: got {show(step_s)}, expected a multiple of "
-            f"{SUMO_MIN_STEP_S:g} s (SUMO counts time in milliseconds)"
+            f"{SUMO_MIN_STEP_S:g} s (SUMO counts time in milliseconds) up to "
+            f"{SUMO_MAX_STEP_S:g} s"
         )
     steps = math.ceil(duration_s / step_s - 1e-9)
     if steps > MAX_STEPS:

@@ -269,6 +269,7 @@ def handmade_cases() -> list[Case]:
         _edit(circle, "scenario.step_s", "1e6", _set("scenario", step_s=1e6)),
         _edit(circle, "scenario.step_s", "0.0015", _set("scenario", step_s=0.0015)),
         _edit(street, "scenario.step_s", "10", _set("scenario", step_s=10.0)),
+        _edit(street, "scenario.step_s", "3600", _set("scenario", step_s=3600.0)),
         _edit(street, "formation.speed_mps", "-1", _set("formation", speed_mps=-1.0)),
         _edit(street, "sumo.route", "unknown", _set("sumo", route="nope")),
     ]
@@ -294,7 +295,7 @@ def write_case(case: Case, folder: Path) -> Path:
     return f
 
 
-def _starts_sumo(f: Path) -> bool:
+def starts_sumo(f: Path) -> bool:
     """Whether the case gets past the scenario checks and is a SUMO scenario."""
     from rect_platoon.scenario import ScenarioError, load
 
@@ -309,7 +310,7 @@ def run_case(case: Case, folder: Path, timeout_s: float = 60.0) -> tuple[str, st
     f = write_case(case, folder)
     out = folder / "out"
     argv = ["run", str(f), "--out", str(out), "--no-plots", "--quiet", "--duration", DURATION]
-    if _starts_sumo(f):
+    if starts_sumo(f):
         try:
             r = subprocess.run(
                 [sys.executable, "-m", "rect_platoon", *argv],
