@@ -18,6 +18,14 @@ relative to the scenario file. With it, ``agents.initial`` may be "sumo": the ve
 where SUMO inserts them.
 ``scenario.extends``: the path of a scenario this one builds on; its tables are merged key by
 key (this file wins; an ``[[obstacles]]`` list here replaces the base's).
+
+Every value goes through one rule table, :data:`FIELDS` (type, finiteness, range; see
+:func:`check_field`), before anything runs: the file's, the command line's overrides
+(:meth:`Scenario.with_overrides`) and every run of a sweep. Then the values that only make sense
+together: the number of steps and sub-steps (at most :data:`MAX_STEPS`), a SUMO step in whole
+milliseconds, the memory the swarm needs (:func:`memory_estimate_bytes`), unique obstacle ids,
+SUMO options that would make SUMO wait for a client, agents that overlap at the start.
+An error reads ``<file>: <section.field>: got <value>, expected <what>``.
 """
 
 from __future__ import annotations

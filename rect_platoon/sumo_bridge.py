@@ -152,6 +152,9 @@ def start(args, api: str = "libsumo", label: str | None = None):
     """
     if api not in ("libsumo", "traci", "traci-gui"):
         raise SumoError(f"api: expected 'libsumo', 'traci' or 'traci-gui', got {api!r}")
+    if any(a.partition("=")[0] == "--remote-port" for a in args):
+        # libsumo would wait for a TraCI client for ever; traci sets its own port
+        raise SumoError("--remote-port: expected none in the arguments (start sets up SUMO)")
     if api == "traci-gui" and _no_display():
         # sumo-gui would exit at once and traci retry it for a minute, printing every failure
         raise SumoError(
