@@ -3,8 +3,8 @@ valid run, and the checks behind that (the rule table, the CLI's overrides, the 
 the core's own dataclasses).
 
 The whole mutation table (about 2000 cases) is scripts/fuzz_inputs.py; here runs a fixed
-subset of it: every field of every shipped file with two of the nine mutations (rotating, so
-that every mutation is tried on a share of the fields), every hand-made case that is settled
+subset of it: every field of every shipped file with three of the nine mutations (rotating, so
+that every mutation is tried on a third of the fields), every hand-made case that is settled
 before SUMO starts, and a few cases that start SUMO (each in its own process).
 """
 
@@ -45,7 +45,7 @@ def _subset():
             continue
         k = fields.setdefault((case.source, case.field), len(fields))
         m = KINDS.index(case.mutation)
-        if m in (k % len(KINDS), (k + 4) % len(KINDS)):
+        if m % 3 == k % 3:  # three of the nine mutations, a different three field by field
             chosen.append(case)
     return chosen
 
@@ -70,7 +70,7 @@ def test_the_subset_covers_every_field_and_every_mutation():
     fields = {(c.source, c.field) for c in everything}
     assert {(c.source, c.field) for c in SUBSET} == fields
     assert {c.mutation for c in SUBSET} >= set(KINDS)
-    assert len(SUBSET) < len(everything) / 3
+    assert len(SUBSET) < len(everything) / 2
 
 
 @pytest.mark.parametrize("chunk", range(CHUNKS))
