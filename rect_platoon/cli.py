@@ -217,18 +217,15 @@ def main(argv=None) -> int:
         return _analyse(args)
     try:
         scenario = load(args.scenario)
-        for name, value in (
-            ("--duration", args.duration),
-            ("--step", args.step),
-            ("--sumo-timeout", args.sumo_timeout),
+        if args.sumo_timeout is not None and not (
+            math.isfinite(args.sumo_timeout) and args.sumo_timeout > 0
         ):
-            if value is not None and not value > 0:
-                raise ScenarioError(f"{name}: expected a positive number of seconds, got {value}")
-        if args.sumo_timeout is not None and not math.isfinite(args.sumo_timeout):
             raise ScenarioError(
-                f"--sumo-timeout: expected a finite number of seconds, got {args.sumo_timeout}"
+                f"--sumo-timeout: got {args.sumo_timeout}, expected a positive finite number "
+                "of seconds"
             )
-        scenario = scenario.with_overrides(args.seed, args.duration, args.step)
+        if (args.seed, args.duration, args.step) != (None, None, None):
+            scenario = scenario.with_overrides(args.seed, args.duration, args.step)
     except ScenarioError as e:
         print(f"rect-platoon: {e}", file=sys.stderr)
         return 2
