@@ -247,6 +247,7 @@ def test_traci_server_options_in_sumo_args_are_one_line_errors(tmp_path, capsys,
     f = _sumo_args(tmp_path, api=api, sumo_args=option)
     assert cli.main(["run", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and f"sumo.sumo_args: {option[0]}: expected no TraCI server" in err[0]
+    # the scenario's own check names it first; start() refuses it too, for library users
+    assert len(err) == 1 and f"sumo.sumo_args: got '{option[0]}', expected no " in err[0]
     with pytest.raises(SumoError):
         start(["-n", "x.net.xml", *option], api=api)

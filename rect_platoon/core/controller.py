@@ -311,7 +311,8 @@ class FormationController:
         u[escaping, 2] = cmd.repulse[car][escaping, 2]
         # Choice: a standing slot (a lattice, a goal point) is parked into (vehicle.park),
         # where the car may reverse; the repulsion and rho act on the parking twist as on [49].
-        standing = cmd.tracking[car] & ~np.any(cmd.q_ref_dot[car] != 0, axis=1) & ag.reverse[car]
+        moving = cmd.tracking[car] & np.any(cmd.q_ref_dot[car] != 0, axis=1)
+        standing = cmd.tracking[car] & ~moving & ag.reverse[car]
         state = np.zeros(int(car.sum()), dtype=int)
         if standing.any():
             v_p, k_p, state[standing] = park(
@@ -336,9 +337,13 @@ class FormationController:
             )
             u[standing] = cmd.rho[car][standing, None] * twist + cmd.repulse[car][standing]
         self._parking[car] = state
-        v, kappa = nearest_twist(
-            u, q[car, 2], wheelbase, km, p.car_heading_weight_m, ag.reverse[car]
-        )
+        # Choice: a car follows a moving slot forwards only (the case the law is proved for:
+        # backwards, its heading is unstable), unless the collision or obstacle potentials
+        # push it (or it yields): then it may back off. It reverses to park, and to back up
+        # when stuck.
+        pushed = np.any(cmd.repulse[car] != 0, axis=1) | (cmd.rho[car] == 0)
+        reverse = ag.reverse[car] & ~(moving & ~pushed)
+        v, kappa = nearest_twist(u, q[car, 2], wheelbase, km, p.car_heading_weight_m, reverse)
         turn_cap = ag.max_turn_rate_radps[car] / np.maximum(np.abs(v), 1e-12)
         return v, np.clip(kappa, -turn_cap, turn_cap)
 
