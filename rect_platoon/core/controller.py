@@ -12,7 +12,9 @@ chosen so that s_i <= f g_i / 2 (f = ``guard_fraction``), and where the minimum 
 exceed it the agent's motion is scaled down to it. Then s_i + s_j <= f g_ij for every pair and
 s_i <= f g_ik for every static obstacle, so every gap keeps at least (1 - f) of itself over
 every sub-step, in continuous time, not only at the sample points: no collision at any step
-length.
+length. Car-like agents (``Agents.model == "bicycle"``) move on arcs instead of straight
+lines; for them s_i is the swept bound of :func:`rect_platoon.core.vehicle.swept_bound_m`,
+the farthest any point of the rectangle travels on the arc, and the argument is unchanged.
 
 Integration. The goal term of [49] with a tracked reference q_d(t) is linear,
 qdot = -c k (q - q_d) + qdot_d, and is integrated exactly over the sub-step (exponential
