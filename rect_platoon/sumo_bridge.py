@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import math
 import shutil
+import subprocess
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -235,7 +236,15 @@ def sumo_failure(conn, e: BaseException, timeout_s: float | None) -> tuple[str, 
     lines = str(e).strip().splitlines()
     message = lines[0] if lines else type(e).__name__
     if isinstance(e, fatal) or (c is not None and isinstance(e, OSError)):
-        code = proc.poll() if proc is not None else None
+        code = None
+        if proc is not None:
+            # traci says "Connection closed by SUMO." for a dead SUMO and a silent one alike;
+            # a killed process may not have been reaped yet when its socket closes: give it
+            # a moment (a stopped one never exits by itself)
+            try:
+                code = proc.wait(timeout=1.0)
+            except subprocess.TimeoutExpired:
+                code = None
         if code is not None:
             how = f"killed by signal {-code}" if code < 0 else f"exit code {code}"
             return f"SUMO exited mid-run ({how})", True
