@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 import shapely
 
+from traci.step import StepListener  # SUMO's plug-in convention; libsumo shares the class
+
 from .core.controller import FormationController
 from .core.formations import PathFormation, Subset
 from .core.model import Agents, ControlParams, Obstacles
@@ -520,8 +522,15 @@ class _Seen:
     extra: dict = field(default_factory=dict)
 
 
-class Platoon:
+class Platoon(StepListener):
     """The controller as a plug-in for a running SUMO (libsumo or traci).
+
+    Three ways to use it: call :meth:`step` after each ``simulationStep`` in your loop; or
+    register it as a step listener, ``conn.addStepListener(platoon)`` (SUMO's own plug-in
+    convention, as simpla does), and SUMO calls it after every ``simulationStep``; either way
+    preferably inside ``with Platoon(...) as platoon:``, which closes it (the controlled
+    vehicles removed, the recorder closed) however the block ends, an exception included,
+    so that the next SUMO run in the same process starts clean.
 
     Parameters
     ----------
@@ -684,8 +693,29 @@ class Platoon:
             self.conn.polygon.add(pid, shape, (200, 60, 60, 255), fill=True, polygonType="obstacle")
 
     # ----- the step -----------------------------------------------------------------------
-    def step(self) -> None:
-        """One control step: read, gather, control, write. Call it after simulationStep."""
+    def step(self, t=0) -> bool:
+        """One control step: read, gather, control, write. Call it after simulationStep (as a
+        step listener SUMO does, with its ``t``, which is not needed: the time is SUMO's).
+        Returns True: a step listener stays registered."""
+        self._step()
+        return True
+
+    def __enter__(self) -> "Platoon":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        """Close however the block ends; an exception goes on to the caller."""
+        try:
+            if self.recorder is not None:
+                self.recorder.close()
+        finally:
+            try:
+                self.close()
+            except self.errors:  # SUMO is gone already: nothing is left to remove
+                pass
+        return False
+
+    def _step(self) -> None:
         conn = self.conn
         now = float(conn.simulation.getTime())
         dt = float(conn.simulation.getDeltaT())
