@@ -4,7 +4,6 @@ exception in a user's loop leaves the process able to run SUMO again."""
 
 from __future__ import annotations
 
-import importlib
 import subprocess
 import sys
 import textwrap
@@ -13,26 +12,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 from oracle import min_gaps
+from test_plugin import _start  # what a user does: start SUMO, get a connection
 
 from rect_platoon.core.formations import Formation
 from rect_platoon.cosim import COLLISION_ARGS
 from rect_platoon.recording import Recorder
-from rect_platoon.sumo_bridge import Platoon, front_to_centre, sumo_binary
+from rect_platoon.sumo_bridge import Platoon, front_to_centre
 
 ROOT = Path(__file__).resolve().parents[1]
 OPEN = ROOT / "sumo_nets" / "open_area" / "open_area.net.xml"
 ARGS = ["-n", str(OPEN), "--step-length", "0.1", *COLLISION_ARGS, "--no-step-log", "--no-warnings"]
 # three slots in a line abreast, off the road, 20 m north of the open area's lane
 FORM = dict(kind="line", n=3, origin_x_m=-100.0, origin_y_m=-280.0, first_offset_m=-6.0)
-
-
-def _start(api, label):
-    mod = importlib.import_module(api)
-    if api == "traci":
-        mod.start([sumo_binary(), *ARGS], label=label)
-        return mod.getConnection(label)
-    mod.start([sumo_binary(), *ARGS])
-    return mod
 
 
 def _add_cars(conn, n=3):
@@ -56,7 +47,7 @@ def _centres(conn, ids):
 
 @pytest.mark.parametrize("api", ["libsumo", "traci"])
 def test_step_listener_drives_the_platoon(api, tmp_path):
-    conn = _start(api, f"listener_{api}")
+    conn = _start(api, ARGS, f"listener_{api}")
     with_listener = None
     try:
         _add_cars(conn)

@@ -162,13 +162,15 @@ def park(q, q_slot, wheelbase_m, max_curvature_1pm, state, gain_1ps):
     this one switches (Choice). With the slot's rear axle r_d, its heading phi_d and the
     car's rear axle r, let xi and eta be r - r_d along and across the slot's line,
     psi = phi - phi_d, R = 1 / kappa_max the least turning radius and sigma the direction of
-    motion. The car drives along the line towards the slot, v = -gain xi, steering with the
+    motion. The car drives along the line towards the slot, v = -gain xi (at least
+    PARK_CREEP_MPS until 10 cm from where it goes), steering with the
     vector-field path-following law kappa = -sigma (2 / R) (psi - psi_d),
     psi_d = -sigma atan(eta / R): it heads for the line at up to 90 degrees when far from it
     and, linearised per metre driven, eta'' + (2/R) eta' + (2/R^2) eta = 0 forwards and
     backwards alike (damping 1/sqrt(2)). When it has come to its slot (xi > -0.05 R) with
-    eta or psi still beyond the tolerances, it backs up along the line to xi = -2 R and
-    drives in again.
+    eta or psi still beyond the tolerances, it backs up along the line to xi = -2 (R + |eta|)
+    and drives in again. Lined up (within the tolerances) it drives along the line to the
+    slot, backwards if it has overshot.
 
     An agent starts parking within PARK_REACH * R of its slot and goes on until it is twice
     as far; farther agents drive to the slot with the general law. state: (n,) int, 0 not
@@ -193,7 +195,7 @@ def park(q, q_slot, wheelbase_m, max_curvature_1pm, state, gain_1ps):
     backing = (state == 2) & near
     backing &= ~(done | (xi < 0.95 * back_to))
     backing |= near & ~done & (xi > -0.05 * radius)
-    # backing up to -2 R; or, lined up, along the line to the slot either way; else forwards
+    # backing up to -2 (R + |eta|); or, lined up, along the line to the slot either way; else forwards
     def towards(target):  # v = gain (target - xi), at least PARK_CREEP_MPS outside 10 cm
         gap = target - xi
         return gain_1ps * gap + PARK_CREEP_MPS * np.clip(gap / 0.1, -1.0, 1.0)
