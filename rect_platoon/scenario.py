@@ -251,6 +251,7 @@ CONTROLLER_FIELDS = {
     "min_substep_s": _num(1e-6, 3600.0, "s"),
     "kernel": Rule("text", choices=("auto", "numba", "numpy")),
     "car_heading_weight_m": _num(1e-3, 1e3, "m"),
+    "push_corner_speed_mps": _num(1e-3, 1e4, "m/s"),
 }
 OBSTACLE_FIELDS = {
     "kind": Rule("text", choices=("rect", "circle")),

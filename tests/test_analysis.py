@@ -37,7 +37,7 @@ OPEN_AREA = ROOT / "sumo_nets" / "open_area" / "open_area.net.xml"
 def line_run(tmp_path_factory):
     """The line past the obstacles for 16 s at 0.2 s: obstacles met, escaping and yielding."""
     out = tmp_path_factory.mktemp("line")
-    sc = load(SCENARIOS / "paper_line_obstacles.toml").with_overrides(1, 16.0, 0.2)
+    sc = load(SCENARIOS / "paper_line_obstacles.toml").with_overrides(0, 16.0, 0.2)
     return kinematic_run(sc, out)
 
 

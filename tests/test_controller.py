@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 
@@ -260,3 +261,55 @@ def test_fast_obstacle_shortens_the_substep():
         assert not agent.intersects(shapely.Point(cx, cy).buffer(cr, quad_segs=64))
     assert least > 0
     assert moved > 0.1  # it had to move out of the way
+
+
+def _cross_cluster_run(monkeypatch, keep_budget: bool) -> tuple[float, int]:
+    """Agents A (0), B (1) and C (2), 3 x 1 m in a row along x: B 5 cm behind A, C 80 cm
+    ahead of it (beyond the reach of the potential [29]). A law that pushes B into A at
+    1.8 m/s when the macro step starts makes A and B a cluster (C, standing, is not in it:
+    1.8 m/s over 0.05 s uses less than f/2 of the 80 cm); between the cluster's sub-steps
+    the law turns adversarial and drives A at C at 50 m/s. The guard must hold whatever the
+    law commands. Returns the least gap A-C over a few steps and the sub-steps taken."""
+    import rect_platoon.core.controller as ctl_module
+
+    if not keep_budget:
+        monkeypatch.setattr(
+            ctl_module, "cross_cluster_budget", lambda h, i, j, g, lab, f: np.full(len(h), np.inf)
+        )
+    q = np.array([[0.0, 0.0, 0.0], [-3.05, 0.0, 0.0], [3.8, 0.0, 0.0]])
+    agents = Agents(np.full(3, 3.0), np.full(3, 1.0))
+    formation = Formation("points", 3, points=tuple(map(tuple, q)))
+    ctl = FormationController(ControlParams(kernel="numpy"), agents, formation)
+    law, local = ctl.command, ctl._local_command
+
+    def push(cmd, rows_speed):
+        rep = cmd.repulse.copy()
+        for k, v in rows_speed.items():
+            rep[k] = (v, 0.0, 0.0)
+        return dataclasses.replace(cmd, repulse=rep, u=rep.copy())
+
+    monkeypatch.setattr(ctl, "command", lambda *a: push(law(*a), {0: 0.0, 1: 1.8}))
+    monkeypatch.setattr(ctl, "_local_command", lambda *a: push(local(*a), {0: 50.0, 1: 0.0}))
+    least, substeps = np.inf, 0
+    for k in range(4):  # one macro step a call, to see where each ends
+        q, _, ns = ctl.step(0.05 * k, q, 0.05, Obstacles())
+        substeps += ns
+        a, c = (shapely.Polygon(corners(*q[m], 3.0, 1.0)) for m in (0, 2))
+        # A, pushed along +x, must stay behind C (sampled once a step, so passing through
+        # C within a step counts too)
+        through = a.intersects(c) or q[0, 0] > q[2, 0]
+        least = min(least, -1.0 if through else a.distance(c))
+    return least, substeps
+
+
+def test_local_substeps_keep_cross_cluster_gaps(monkeypatch):
+    # A and B sub-step as a cluster; C moves in one piece: with the cross-cluster budget A's
+    # whole path in a macro step is at most f/2 of its gap to C, which keeps (1 - f) of it
+    least, substeps = _cross_cluster_run(monkeypatch, keep_budget=True)
+    assert substeps > 8  # the cluster did sub-step
+    assert least > 0
+
+
+def test_without_the_cross_cluster_budget_agents_collide(monkeypatch):
+    least, _ = _cross_cluster_run(monkeypatch, keep_budget=False)
+    assert least < 0

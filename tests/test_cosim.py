@@ -49,7 +49,17 @@ def test_paper_runs_in_sumo_match_the_kinematic_backend(name, step, seed, tmp_pa
     _check_safe(tmp_path / "sumo", s, kin.agents.n)
     assert s["backend"] == "sumo" and k["backend"] == "kinematic"
     assert k["formation_time_s"] is not None and s["formation_time_s"] is not None
-    assert abs(s["formation_time_s"] - k["formation_time_s"]) <= 0.1 * k["formation_time_s"]
+    # the same controller: the trajectories agree to 0.1 mm (SUMO rounds what it stores) for
+    # the first second ...
+    a, b = (pd.read_csv(tmp_path / d / "trajectories.csv") for d in ("kinematic", "sumo"))
+    both = a.merge(b, on=["time_s", "agent_id"], suffixes=("_k", "_s"))
+    early = both[both.time_s <= 1.0 + 1e-9]
+    assert len(early) and np.hypot(early.x_m_k - early.x_m_s, early.y_m_k - early.y_m_s).max() < 1e-4
+    # ... and then part as round-off grows: the closed loop is chaotic (Algorithm 1's events,
+    # the clusters of the local sub-steps). Measured on line_obstacles, seed 2, 0.5 s: moving
+    # the kinematic start by 1e-9 m moves its formation time from 33.5 s to 36.0-36.5 s (SUMO:
+    # 37.5 s); so formation times are held to 15 %, not to round-off.
+    assert abs(s["formation_time_s"] - k["formation_time_s"]) <= 0.15 * k["formation_time_s"]
     assert s["min_agent_gap_m"] > 0
     if name == "line_obstacles":
         assert s["min_obstacle_gap_m"] > 0

@@ -24,9 +24,12 @@ integrated by explicit Euler, which the guard keeps stable. Both integrate the s
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from .avoidance import AGENT, CIRCLE, RECT, TRACKING, Avoidance
 from .formations import Formation
@@ -142,8 +145,10 @@ class FormationController:
 
         close_pairs: list[tuple[int, int]] = []
         i, j, sees_ij, sees_ji = self.agent_pairs(q)
+        dist = np.zeros(0)
         if i.size:
             pd = agent_pairs_distance(q, ag.length_m, ag.width_m, i, j, self._numba)
+            dist = pd.dist
             dbeta = _repulsion_slope(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
             # [29]: beta_ij enters phi once; each agent descends it w.r.t. its own pose
             accumulate_pairs(
@@ -153,22 +158,91 @@ class FormationController:
             close = pd.dist < p.mu_m
             close_pairs = [(a, b) for a, b in zip(i[close & sees_ij], j[close & sees_ij])]
             close_pairs += [(b, a) for a, b in zip(i[close & sees_ji], j[close & sees_ji])]
+        self._pairs = (i, j, dist)  # the pairs in range and their gaps, for step()
 
-        close_obstacles: list[tuple[int, str, int]] = []
         # the longest sub-step each agent allows its moving obstacles, unseen ones included
         v_max = float(obstacles.speeds_mps.max(initial=0.0))
         obstacle_time = np.full(n, np.inf)
         if v_max > 0:
             obstacle_time[:] = p.guard_fraction * (ag.sensing_range_m - r) / (2 * v_max)
+        close_obstacles = self._obstacle_terms(
+            q, obstacles, None, grad, clearance, obstacle_gap, obstacle_time
+        )
+
+        ahead = p.lookahead_s * q_f_dot[:, :2]
+        reach = np.hypot(ahead[:, 0], ahead[:, 1])
+        cap = self.avoidance.alpha / np.maximum(reach, 1e-12)
+        goal = q_f[:, :2] + ahead * np.minimum(1.0, cap)[:, None]
+        rho, mode = self.avoidance.update(
+            t, q, q_f, goal, ag, obstacles, close_pairs, close_obstacles, q_f[:, 2]
+        )
+        target = self.avoidance.target
+        tracking = np.isnan(target[:, 0])
+        q_ref = q_f.copy()
+        q_ref_dot = q_f_dot.copy()
+        esc = ~tracking
+        q_ref[esc, :2] = target[esc]
+        q_ref[esc, 2] = self.avoidance.frozen_heading[esc]
+        q_ref_dot[esc] = 0.0  # while avoiding, qdot_id = 0
+
+        repulse = self._repulse(grad)
+        err = q - q_ref
+        err[:, 2] = wrap_angle(err[:, 2])  # Choice: heading error wrapped to (-pi, pi]
+        gain = np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
+        # [49]. Choice: rho gates the goal term only; a yielding agent still obeys the
+        # collision potential, so the agent it yields to can nudge it aside in a crowd.
+        u = rho[:, None] * (-gain * err + q_ref_dot) + repulse
+        return Command(
+            rho,
+            q_ref,
+            q_ref_dot,
+            q_f,
+            tracking,
+            repulse,
+            clearance,
+            mode,
+            u,
+            obstacle_time,
+            agent_gap,
+            obstacle_gap,
+        )
+
+    def _repulse(self, grad):
+        """-(c1 D_i, c2 E_i) of [49] from the potentials' gradient (n, 3), the heading push
+        bounded by ``push_corner_speed_mps`` (Choice: near contact the barrier's slope turns
+        an agent at hundreds of rad/s, which only drives the guard's sub-steps to their
+        floor; bounded, the push still turns agents apart, in the same sense)."""
+        p = self.params
+        out = -np.column_stack([p.c1 * grad[:, 0], p.c1 * grad[:, 1], p.c2 * grad[:, 2]])
+        limit = p.push_corner_speed_mps / self.agents.half_diagonal_m
+        out[:, 2] = np.clip(out[:, 2], -limit, limit)
+        return out
+
+    def _obstacle_terms(
+        self, q, obstacles, rows, grad, clearance, obstacle_gap, obstacle_time, tau=None, drift=0.0
+    ):
+        """The obstacle potential [32] of the agents ``rows`` (a mask; None: all), added in
+        place to grad, clearance, obstacle_gap and obstacle_time; returns the close
+        obstacles (agent, kind, index) for Algorithm 1. ``tau`` (n,): each agent sees the
+        moving obstacles where they are that long after ``obstacles`` (who moved at most
+        ``drift`` metres since)."""
+        p, ag = self.params, self.agents
+        close_obstacles: list[tuple[int, str, int]] = []
         for kind, arr in ((RECT, obstacles.rects), (CIRCLE, obstacles.circles)):
             if not len(arr):
                 continue
-            ai, ok = obstacle_candidates(q, ag.sensing_range_m, arr, kind == RECT)
+            ai, ok = obstacle_candidates(q, ag.sensing_range_m + drift, arr, kind == RECT)
+            if rows is not None:
+                mine = rows[ai]
+                ai, ok = ai[mine], ok[mine]
             o = arr[ok]
+            if tau is not None and drift > 0:
+                vel = obstacles.rect_velocity if kind == RECT else obstacles.circle_velocity
+                o = o.copy()
+                o[:, :2] += vel[ok] * tau[ai, None]
             if kind == RECT:
                 seen = point_rect(q[ai, 0], q[ai, 1], *o.T).dist <= ag.sensing_range_m[ai]
-                ai, ok = ai[seen], ok[seen]
-                o = arr[ok]
+                ai, ok, o = ai[seen], ok[seen], o[seen]
                 od = pair_distance(
                     q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai], ag.width_m[ai], *o.T,
                     use_numba=self._numba,
@@ -176,8 +250,7 @@ class FormationController:
             else:
                 centre_gap = np.hypot(q[ai, 0] - o[:, 0], q[ai, 1] - o[:, 1]) - o[:, 2]
                 seen = centre_gap <= ag.sensing_range_m[ai]
-                ai, ok = ai[seen], ok[seen]
-                o = arr[ok]
+                ai, ok, o = ai[seen], ok[seen], o[seen]
                 od = rect_circle_distance(
                     q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai], ag.width_m[ai], *o.T
                 )
@@ -201,43 +274,7 @@ class FormationController:
             close = od.dist < p.mu_obstacle_m
             close_obstacles += [(a, kind, b) for a, b in zip(ai[close], ok[close])]
 
-        ahead = p.lookahead_s * q_f_dot[:, :2]
-        reach = np.hypot(ahead[:, 0], ahead[:, 1])
-        cap = self.avoidance.alpha / np.maximum(reach, 1e-12)
-        goal = q_f[:, :2] + ahead * np.minimum(1.0, cap)[:, None]
-        rho, mode = self.avoidance.update(
-            t, q, q_f, goal, ag, obstacles, close_pairs, close_obstacles, q_f[:, 2]
-        )
-        target = self.avoidance.target
-        tracking = np.isnan(target[:, 0])
-        q_ref = q_f.copy()
-        q_ref_dot = q_f_dot.copy()
-        esc = ~tracking
-        q_ref[esc, :2] = target[esc]
-        q_ref[esc, 2] = self.avoidance.frozen_heading[esc]
-        q_ref_dot[esc] = 0.0  # while avoiding, qdot_id = 0
-
-        repulse = -np.column_stack([p.c1 * grad[:, 0], p.c1 * grad[:, 1], p.c2 * grad[:, 2]])
-        err = q - q_ref
-        err[:, 2] = wrap_angle(err[:, 2])  # Choice: heading error wrapped to (-pi, pi]
-        gain = np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
-        # [49]. Choice: rho gates the goal term only; a yielding agent still obeys the
-        # collision potential, so the agent it yields to can nudge it aside in a crowd.
-        u = rho[:, None] * (-gain * err + q_ref_dot) + repulse
-        return Command(
-            rho,
-            q_ref,
-            q_ref_dot,
-            q_f,
-            tracking,
-            repulse,
-            clearance,
-            mode,
-            u,
-            obstacle_time,
-            agent_gap,
-            obstacle_gap,
-        )
+        return close_obstacles
 
     # ----- the integrator -------------------------------------------------------------------
     def step(self, t: float, q: np.ndarray, dt: float, obstacles: Obstacles, first=None):
@@ -246,64 +283,230 @@ class FormationController:
         ``obstacles`` are the obstacles at t; moving ones are moved at their velocity within
         the step (the caller moves them, or SUMO does, for the next step). ``first``: the
         Command at (t, q) if the caller has already evaluated it (it is used, not redone).
+
+        The step is cut into macro steps of at most ``max_substep_s`` (shorter where moving
+        obstacles ask for it). Each evaluates the law with Algorithm 1 at its start; then
+        every agent far from contact moves through it in one piece, and the clusters near
+        contact sub-step among themselves (:meth:`_advance`). The sub-steps returned are the
+        most any agent took, summed over the macro steps.
         """
-        p, ag = self.params, self.agents
+        p = self.params
         q = np.array(q, dtype=float)
-        r = ag.half_diagonal_m
-        gain = np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
-        start = t
-        end = t + dt
+        start, end = t, t + dt
         substeps = 0
         cmd = None
-        car = self._car
         while end - t > 1e-12:
+            now = obstacles.advanced(t - start)
             if first is not None:
                 cmd, first = first, None
             else:
-                cmd = self.command(t, q, obstacles.advanced(t - start))
-            bound = p.guard_fraction * cmd.clearance_m / 2
-            # how fast each agent's points can move, its speed and turn-rate limits applied
-            # (the guard below holds whatever h is; this only keeps h from being needlessly
-            # short when a far reference asks for more speed than an agent may have)
-            speed = np.minimum(np.hypot(cmd.u[:, 0], cmd.u[:, 1]), ag.max_speed_mps)
-            speed = speed + np.minimum(np.abs(cmd.u[:, 2]), ag.max_turn_rate_radps) * r
-            if car.any():
-                v_want, kappa = self._car_twist(q, cmd)
-                fastest = np.maximum(np.abs(self.speed_mps[car]), np.abs(v_want))
-                speed[car] = swept_bound_m(fastest, kappa, ag.wheelbase_m[car], r[car])
-            moving = speed > 0
-            h = min(end - t, p.max_substep_s)
-            if moving.any():
-                h = min(h, max(p.min_substep_s, float(np.min(bound[moving] / speed[moving]))))
-            # moving obstacles: each closes at most f g / 2 of any gap in the sub-step. Below
-            # min_substep_s this is not guaranteed: an obstacle that drives into an agent
-            # faster than the agent can get away from it collides (as in traffic).
-            h = min(h, max(p.min_substep_s, float(cmd.obstacle_time_s.min())))
-            h = min(h, end - t)
-            dq = self._displacement(t, h, q, cmd, gain)
-            # per-agent speed and turn-rate limits
-            lin = np.hypot(dq[:, 0], dq[:, 1])
-            over = lin > ag.max_speed_mps * h
-            if over.any():
-                dq[over, :2] *= (ag.max_speed_mps[over] * h / lin[over])[:, None]
-            dq[:, 2] = np.clip(dq[:, 2], -ag.max_turn_rate_radps * h, ag.max_turn_rate_radps * h)
-            # the guard: no point of agent i moves farther than f g_i / 2
-            s = np.hypot(dq[:, 0], dq[:, 1]) + np.abs(dq[:, 2]) * r
-            over = s > bound
-            if over.any():
-                dq[over] *= (np.maximum(bound[over], 0.0) / s[over])[:, None]
-            if car.any():
-                dq[car] = 0.0
-                q[car] = self._car_motion(t, q[car], h, v_want, kappa, bound[car])
-            q += dq
-            t += h
-            substeps += 1
+                cmd = self.command(t, q, now)
+            macro = min(end - t, p.max_substep_s)
+            q, rounds = self._advance(t, q, macro, cmd, now)
+            t += macro
+            substeps += rounds
         return q, cmd, substeps
 
-    def _car_twist(self, q, cmd: Command):
-        """The car-like agents' wanted rear-axle speeds and curvatures: the twist nearest the
+    def _advance(self, t, q, H, cmd: Command, obstacles: Obstacles):
+        """Move every agent from t to t + H under the Command at t: local sub-stepping.
+
+        Each agent's sub-step would be h_i = b_i / v_i, its guard bound b_i = f g_i / 2 over
+        the fastest its points can move. Agents with h_i >= H move in one piece. The others
+        form clusters: the connected components of the pairs in range whose gap a full-speed
+        move over H could use up (f g_ij / 2 < H max(v_i, v_j)). Each cluster sub-steps on
+        its own clock, all its members with the same sub-step (the least its members ask for,
+        at least ``min_substep_s``); between sub-steps the law is evaluated again for its
+        members (:meth:`_local_command`; Algorithm 1's state stays as the macro step's start
+        left it: it runs once per macro step).
+
+        No collision, exactly, across cluster boundaries too. Let g_ij be the gaps at t.
+        (a) An agent moving in one piece moves none of its points farther than f g_i / 2,
+            g_i <= g_ij for every j (the pairs it sees; its horizon for those it does not).
+        (b) A cluster member's points move at most b_i^k = f g_i^k / 2 in its k-th sub-step,
+            g_i^k its least gap to its own cluster's members and to the obstacles, at the
+            sub-step's start, and at most B_i = f/2 min(g_ij : j outside its cluster; its
+            horizon; its moving obstacles' gaps) over the whole macro step, summed over its
+            sub-steps (the cross-cluster budget).
+        Within a cluster both members of a pair take the same sub-steps, so (b) gives
+        s_i + s_j <= f g_ij^k in each: the guard's argument, sub-step by sub-step. Across
+        clusters (or between a cluster and an agent moving in one piece), each side's whole
+        path over the macro step is at most f g_ij / 2 by (a) and the budget of (b), so the
+        pair keeps (1 - f) of g_ij at every instant (the gap between two shapes shrinks at
+        most by the distance their points travel). A moving obstacle closes at most f g / 2
+        of a gap over the macro step (H <= its obstacle time); the agent's budget holds its
+        own share. Dropping the budget breaks it: a member then keeps no account of the
+        agents outside its cluster while it sub-steps towards them
+        (tests/test_controller.py::test_local_substeps_keep_cross_cluster_gaps).
+        """
+        p, ag = self.params, self.agents
+        n, f = ag.n, p.guard_fraction
+        r = ag.half_diagonal_m
+        ref0 = cmd.q_ref
+        ref1 = ref0.copy()  # escape points stand still
+        if cmd.tracking.any():
+            q_next, _ = self.formation.reference(t + H)
+            ref1[cmd.tracking] = q_next[cmd.tracking]
+        d_ref = ref1 - ref0
+        d_ref[:, 2] = wrap_angle(d_ref[:, 2])
+        everyone = np.ones(n, dtype=bool)
+        speed, twist = self._speeds(q, cmd, everyone)
+        bound = f * cmd.clearance_m / 2
+        wants = self._wants(bound, speed, cmd)
+        budget = np.full(n, np.inf)
+        label = np.arange(n)
+        cluster = wants < H
+        if cluster.any():
+            i, j, dist = self._pairs
+            edge = (f * dist / 2 < H * np.maximum(speed[i], speed[j])) & (cluster[i] | cluster[j])
+            if edge.any():
+                graph = coo_matrix((np.ones(int(edge.sum())), (i[edge], j[edge])), shape=(n, n))
+                label = connected_components(graph, directed=False)[1]
+                cluster[i[edge]] = cluster[j[edge]] = True
+            budget = cross_cluster_budget(ag.comm_range_m - r - r.max(), i, j, dist, label, f)
+            budget[~cluster] = np.inf
+        tau = np.zeros(n)  # each agent's clock within the macro step
+        used = np.zeros(n)  # how far its points have moved in it (the budget spent)
+        rows = everyone
+        rounds = 0
+        while True:
+            h = np.full(n, np.inf)
+            np.minimum.at(h, label[rows], np.maximum(wants[rows], p.min_substep_s))
+            h = np.minimum(h[label], H - tau)
+            h[rows & ~cluster] = H  # one piece
+            s = self._move(t + tau, q, h, cmd, d_ref / H, rows, np.minimum(bound, budget - used), twist)
+            used += s
+            tau = np.where(rows, tau + h, tau)
+            rounds += 1
+            rows = cluster & (H - tau > 1e-12)
+            if not rows.any():
+                return q, rounds
+            cmd = self._local_command(q, rows, label, cmd, tau, H, d_ref / H, obstacles)
+            speed, twist = self._speeds(q, cmd, rows)
+            bound = f * cmd.clearance_m / 2
+            wants = self._wants(bound, speed, cmd)
+
+    def _wants(self, bound, speed, cmd: Command):
+        """The sub-step each agent asks for: its guard bound over its speed, and at most its
+        moving obstacles' time (each then closes at most f g / 2 of any gap in it). Below
+        min_substep_s this is not guaranteed: an obstacle that drives into an agent faster
+        than the agent can get away from it collides (as in traffic)."""
+        wants = np.divide(bound, speed, out=np.full(len(speed), np.inf), where=speed > 0)
+        return np.minimum(wants, cmd.obstacle_time_s)
+
+    def _speeds(self, q, cmd: Command, rows):
+        """How fast each agent's points can move under cmd (its limits applied: this only
+        keeps sub-steps from being needlessly short; the guard holds whatever they are), and
+        the car-like agents' wanted (speed, curvature), for the agents ``rows``."""
+        ag, car = self.agents, self._car
+        r = ag.half_diagonal_m
+        speed = np.minimum(np.hypot(cmd.u[:, 0], cmd.u[:, 1]), ag.max_speed_mps)
+        speed = speed + np.minimum(np.abs(cmd.u[:, 2]), ag.max_turn_rate_radps) * r
+        speed[~rows] = 0.0
+        twist = None
+        cars = car & rows
+        if cars.any():
+            v_want, kappa = twist = self._car_twist(q, cmd, cars)
+            fastest = np.maximum(np.abs(self.speed_mps[cars]), np.abs(v_want))
+            speed[cars] = swept_bound_m(fastest, kappa, ag.wheelbase_m[cars], r[cars])
+        return speed, twist
+
+    def _move(self, t, q, h, cmd: Command, ref_rate, rows, bound, twist):
+        """Move the agents ``rows`` over their sub-steps h (n,) in place (at their clocks t);
+        no point of agent i moves farther than bound_i. Returns how far each agent's points
+        moved at most (its guard's s_i; 0 outside rows)."""
+        p, ag, car = self.params, self.agents, self._car
+        r = ag.half_diagonal_m
+        h = np.where(rows, h, 0.0)
+        gain = np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
+        # the goal term, exact for a reference moving linearly over the sub-step
+        # (escape points stand still), plus Euler repulsion; zero where rho = 0
+        err = q - cmd.q_ref
+        err[:, 2] = wrap_angle(err[:, 2])
+        d_ref = np.where(cmd.tracking[:, None], ref_rate * h[:, None], 0.0)
+        dq = d_ref - (1.0 - np.exp(-gain * h[:, None])) * err
+        dq = cmd.rho[:, None] * dq + h[:, None] * cmd.repulse
+        # per-agent speed and turn-rate limits
+        reach = np.multiply(ag.max_speed_mps, h, out=np.zeros(len(h)), where=h > 0)
+        lin = np.hypot(dq[:, 0], dq[:, 1])
+        over = lin > reach
+        if over.any():
+            dq[over, :2] *= (reach[over] / lin[over])[:, None]
+        turn = np.multiply(ag.max_turn_rate_radps, h, out=np.zeros(len(h)), where=h > 0)
+        dq[:, 2] = np.clip(dq[:, 2], -turn, turn)
+        # the guard: no point of agent i moves farther than bound_i
+        bound = np.maximum(bound, 0.0)
+        s = np.hypot(dq[:, 0], dq[:, 1]) + np.abs(dq[:, 2]) * r
+        over = s > bound
+        if over.any():
+            dq[over] *= (bound[over] / s[over])[:, None]
+            s[over] = bound[over]
+        dq[~rows] = 0.0
+        s[~rows] = 0.0
+        cars = car & rows
+        if cars.any():
+            dq[cars] = 0.0
+            v_want, kappa = twist
+            q[cars], s[cars] = self._car_motion(t[cars], q[cars], h[cars], v_want, kappa, bound[cars], cars)
+        q += dq
+        return s
+
+    def _local_command(self, q, rows, label, macro: Command, tau, H, ref_rate, obstacles):
+        """The law [49] for the agents ``rows`` between a cluster's sub-steps, at their clocks
+        tau (n,) into the macro step of length H: the potentials at the current poses, with
+        the moving obstacles where they are at each agent's clock; the goal term towards the
+        macro step's references, moved on along the formation's motion (``ref_rate`` per
+        second); Algorithm 1's rho and escape points as the macro step left them. The
+        clearance g_i^k counts the agent's own cluster and the obstacles only (the rest is
+        in the budget of :meth:`_advance`)."""
+        p, ag = self.params, self.agents
+        n = ag.n
+        r = ag.half_diagonal_m
+        grad = np.zeros((n, 3))
+        clearance = np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
+        i, j, sees_ij, sees_ji = self.agent_pairs(q)
+        mine = rows[i] | rows[j]
+        i, j, sees_ij, sees_ji = i[mine], j[mine], sees_ij[mine], sees_ji[mine]
+        if i.size:
+            pd = agent_pairs_distance(q, ag.length_m, ag.width_m, i, j, self._numba)
+            dbeta = _repulsion_slope(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
+            accumulate_pairs(
+                i, j, sees_ij, sees_ji, pd.dist, dbeta, pd.grad_i, pd.grad_j, grad,
+                np.full(n, np.inf), np.full(n, np.inf), self._numba,
+            )  # fmt: skip
+            same = label[i] == label[j]
+            np.minimum.at(clearance, i[same], pd.dist[same])
+            np.minimum.at(clearance, j[same], pd.dist[same])
+        v_max = float(obstacles.speeds_mps.max(initial=0.0))
+        obstacle_time = np.full(n, np.inf)
+        if v_max > 0:
+            obstacle_time[:] = p.guard_fraction * (ag.sensing_range_m - r) / (2 * v_max)
+        self._obstacle_terms(
+            q, obstacles, rows, grad, clearance, np.full(n, np.inf), obstacle_time, tau, v_max * H
+        )
+        q_ref = macro.q_ref.copy()
+        q_ref_dot = macro.q_ref_dot.copy()
+        track = macro.tracking
+        q_ref[track] += tau[track, None] * ref_rate[track]
+        q_ref_dot[track] = ref_rate[track]
+        repulse = self._repulse(grad)
+        err = q - q_ref
+        err[:, 2] = wrap_angle(err[:, 2])
+        gain = np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
+        u = macro.rho[:, None] * (-gain * err + q_ref_dot) + repulse
+        return dataclasses.replace(
+            macro,
+            q_ref=q_ref,
+            q_ref_dot=q_ref_dot,
+            repulse=repulse,
+            clearance_m=clearance,
+            u=u,
+            obstacle_time_s=obstacle_time,
+        )
+
+    def _car_twist(self, q, cmd: Command, car):
+        """The car-like agents' (the mask ``car``) wanted rear-axle speeds and curvatures: the twist nearest the
         command [49] that a car can drive (core/vehicle.py), within the turn-rate limit."""
-        ag, car, p = self.agents, self._car, self.params
+        ag, p = self.agents, self.params
         u = cmd.u[car].copy()
         wheelbase, km = ag.wheelbase_m[car], ag.max_curvature_1pm[car]
         # Choice: an escape point is a waypoint, not a pose: a car drives to it and takes the
@@ -349,8 +552,9 @@ class FormationController:
         turn_cap = ag.max_turn_rate_radps[car] / np.maximum(np.abs(v), 1e-12)
         return v, np.clip(kappa, -turn_cap, turn_cap)
 
-    def _car_motion(self, t, q_car, h, v_want, kappa, bound):
-        """Move the car-like agents along their arcs for a sub-step of length h.
+    def _car_motion(self, t, q_car, h, v_want, kappa, bound, car):
+        """Move the car-like agents ``car`` (a mask; t, h, bound theirs) along their arcs;
+        returns their new poses and how far their points moved at most.
 
         The speed changes within the vehicle's accel and decel limits; a car changes its
         direction only after standing still for ``gear_change_s`` (a gear change: without
@@ -358,7 +562,7 @@ class FormationController:
         then holds the swept bound S (core/vehicle.py) within f g_i / 2: where it would not,
         the distance is cut to fit (a braking the guard forces, beyond decel if it must:
         safety first)."""
-        ag, car = self.agents, self._car
+        ag = self.agents
         v0 = self.speed_mps[car]
         gear = self._gear[car]
         turning_about = (np.sign(v_want) != gear) & (v_want != 0) & (gear != 0)
@@ -374,27 +578,25 @@ class FormationController:
         over = sweep > bound
         if over.any():
             dist[over] *= bound[over] / sweep[over]
-            v1[over] = dist[over] / h
+            v1[over] = dist[over] / h[over]
         self.speed_mps[car] = v1
         stopped = (v1 == 0) & (v0 != 0)
-        self._stood_since[np.flatnonzero(car)[stopped]] = t + h
+        self._stood_since[np.flatnonzero(car)[stopped]] = (t + h)[stopped]
         moved = dist != 0
         self._gear[np.flatnonzero(car)[moved]] = np.sign(dist[moved])
-        return arc_motion(q_car, dist, kappa, wheelbase)
+        sweep = np.minimum(swept_bound_m(dist, kappa, wheelbase, r), bound)
+        return arc_motion(q_car, dist, kappa, wheelbase), sweep
 
-    def _displacement(self, t, h, q, cmd: Command, gain):
-        """Exact goal term plus Euler repulsion over one sub-step, zero where rho = 0."""
-        ref_now = cmd.q_ref
-        ref_next = ref_now.copy()  # escape points stand still
-        if cmd.tracking.any():
-            q_next, _ = self.formation.reference(t + h)
-            ref_next[cmd.tracking] = q_next[cmd.tracking]
-        err = q - ref_now
-        err[:, 2] = wrap_angle(err[:, 2])
-        d_ref = ref_next - ref_now
-        d_ref[:, 2] = wrap_angle(d_ref[:, 2])
-        dq = d_ref - (1.0 - np.exp(-gain * h)) * err
-        return cmd.rho[:, None] * dq + h * cmd.repulse
+
+def cross_cluster_budget(horizon_m, i, j, gap_m, label, guard_fraction) -> np.ndarray:
+    """B_i of :meth:`FormationController._advance`: f / 2 times agent i's least gap to an
+    agent of another cluster (pairs i, j with gaps gap_m), or to its horizon_m (n,) for
+    those it does not see: how far its points may move, in all, over a macro step."""
+    budget = np.array(horizon_m, dtype=float)
+    cross = label[i] != label[j]
+    np.minimum.at(budget, i[cross], gap_m[cross])
+    np.minimum.at(budget, j[cross], gap_m[cross])
+    return guard_fraction * np.maximum(budget, 0.0) / 2
 
 
 def _repulsion_slope(d, k, a, b, p):
@@ -407,4 +609,4 @@ def _repulsion_slope(d, k, a, b, p):
     return out
 
 
-__all__ = ["AGENT", "TRACKING", "Command", "FormationController"]
+__all__ = ["AGENT", "TRACKING", "Command", "FormationController", "cross_cluster_budget"]

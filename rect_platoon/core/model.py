@@ -41,6 +41,10 @@ class ControlParams:
     motion down instead of shortening the step).
     ``kernel``: "auto" (the compiled pair geometry where numba is installed), "numba" or
     "numpy" (the reference; both give the same commands to 1e-9).
+    ``push_corner_speed_mps`` bounds the collision and obstacle potentials' heading push
+    -c2 E_i: it turns agent i at most so fast that its corners move at this speed (Choice;
+    near contact the barrier's slope makes the push hundreds of rad/s, which only shortens
+    the sub-steps; ``inf`` restores the paper's unbounded push).
     Car-like agents: ``car_heading_weight_m`` is lambda of the law of
     :mod:`rect_platoon.core.vehicle` (how many metres of the centre's velocity error one
     rad/s of turn-rate error is worth).
@@ -71,6 +75,7 @@ class ControlParams:
     min_substep_s: float = 1e-3
     kernel: str = "auto"
     car_heading_weight_m: float = 1.0
+    push_corner_speed_mps: float = 5.0
 
     def __post_init__(self):
         for name in (
@@ -94,6 +99,7 @@ class ControlParams:
             "car_heading_weight_m",
         ):
             _positive(name, getattr(self, name))
+        _positive("push_corner_speed_mps", self.push_corner_speed_mps, finite=False)
         for name in ("a_agent", "a_obstacle"):
             _positive(name, getattr(self, name), strict=False)
         if self.a_agent >= self.b_agent:
