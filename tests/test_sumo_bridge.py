@@ -91,3 +91,40 @@ def test_pose_round_trip_through_sumo(api):
             q = q + np.array([0.5, 0.2, 0.05])
     finally:
         close(conn)
+
+
+SUMO_APIS = {"libsumo", "traci"}
+
+
+def _sumo_api_uses(path: Path) -> list[str]:
+    """Where a source file reaches libsumo or traci: imports of either (``import``,
+    ``from ... import``, ``importlib.import_module``, ``__import__``) and ``sys.modules``
+    look-ups of their names."""
+    import ast
+
+    found = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        names: list[str] = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names = [node.module]
+        elif isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant):
+            f = node.func
+            fname = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", "")
+            on_modules = isinstance(f, ast.Attribute) and ast.unparse(f.value) == "sys.modules"
+            if fname in ("import_module", "__import__") or (on_modules and fname == "get"):
+                names = [str(node.args[0].value)]
+        elif isinstance(node, ast.Subscript) and ast.unparse(node.value) == "sys.modules":
+            if isinstance(node.slice, ast.Constant):
+                names = [str(node.slice.value)]
+        found += [f"{path.name}:{node.lineno}: {n}" for n in names if n.split(".")[0] in SUMO_APIS]
+    return found
+
+
+def test_only_the_api_module_imports_libsumo_or_traci():
+    package = Path(__file__).resolve().parents[1] / "rect_platoon"
+    api = package / "sumo_bridge" / "api.py"
+    assert len(_sumo_api_uses(api)) >= 3  # the check sees the api module's own uses
+    others = [u for p in sorted(package.rglob("*.py")) if p != api for u in _sumo_api_uses(p)]
+    assert others == []
