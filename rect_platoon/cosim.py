@@ -43,12 +43,20 @@ COLLISION_ARGS = (
 
 
 def sumo_args(scenario: Scenario, out_dir: Path) -> list[str]:
-    """SUMO's command line (without the binary) for a scenario."""
+    """SUMO's command line (without the binary) for a scenario.
+
+    With ``sumo.config_file`` it starts with ``-c`` and the config's own inputs are left to
+    SUMO; the inputs the scenario gives as well, and every option after them, override the
+    config's (SUMO lets the command line override a configuration file).
+    """
     s = scenario.sumo
-    args = ["-n", s["net_file"]]
-    if s["route_files"]:
+    args = ["-c", s["config_file"]] if "config_file" in s else []
+    from_config = s.get("from_config", ())
+    if "net_file" not in from_config:
+        args += ["-n", s["net_file"]]
+    if s["route_files"] and "route_files" not in from_config:
         args += ["-r", ",".join(s["route_files"])]
-    if s["additional_files"]:
+    if s["additional_files"] and "additional_files" not in from_config:
         args += ["-a", ",".join(s["additional_files"])]
     args += [
         "--step-length",
@@ -276,6 +284,7 @@ def _summary(scenario: Scenario, platoon, wall0: float) -> dict:
         "scenario": scenario.name,
         "scenario_file": scenario.path,
         "net_file": scenario.sumo["net_file"],
+        **({"config_file": scenario.sumo["config_file"]} if "config_file" in scenario.sumo else {}),
         "seed": scenario.seed,
         "step_s": scenario.step_s,
         "duration_s": scenario.duration_s,

@@ -17,7 +17,11 @@ poses (explicit: one [x_m, y_m, heading_rad] per agent).
 ``[[obstacles]]`` kind "rect" (x_m, y_m, heading_rad, length_m, width_m) or "circle"
 (x_m, y_m, radius_m), optional id, optional vx_mps, vy_mps (a constant velocity).
 ``[sumo]`` makes it a SUMO co-simulation (see :data:`SUMO_FIELDS`); file paths in it are
-relative to the scenario file. With it, ``agents.initial`` may be "sumo": the vehicles start
+relative to the scenario file, or start with ``${SUMO_HOME}`` (SUMO's own folder: the
+eclipse-sumo wheel's, else the SUMO_HOME environment variable). ``sumo.config_file``, a
+.sumocfg, gives SUMO its net, routes, additionals and options; net_file, route_files,
+additional_files and sumo_args given too override the config's (as SUMO's command line
+overrides a configuration file). With it, ``agents.initial`` may be "sumo": the vehicles start
 where SUMO inserts them.
 ``scenario.extends``: the path of a scenario this one builds on; its tables are merged key by
 key (this file wins; an ``[[obstacles]]`` list here replaces the base's).
@@ -265,7 +269,8 @@ OBSTACLE_FIELDS = {
     "vy_mps": _SPEED,
 }
 SUMO_FIELDS = {
-    "net_file": _TEXT,  # the network (required)
+    "config_file": _TEXT,  # the user's .sumocfg: inputs and options (the keys below override)
+    "net_file": _TEXT,  # the network (required unless config_file names one)
     "route_files": _TEXTS,  # SUMO route files (traffic, persons, parked cars, the vType)
     "additional_files": _TEXTS,  # SUMO additional files (parking areas, polygons)
     "sumo_args": _TEXTS,  # more SUMO command-line options, as a list of strings
@@ -303,8 +308,8 @@ _SECTIONS = tuple(FIELDS)
 _FORBIDDEN_SUMO_ARGS = {
     "--remote-port": "SUMO would wait for a TraCI client",
     "--num-clients": "SUMO would wait for more TraCI clients",
-    "-c": "the scenario gives SUMO its inputs",
-    "--configuration-file": "the scenario gives SUMO its inputs",
+    "-c": "set sumo.config_file",
+    "--configuration-file": "set sumo.config_file",
     "--step-length": "set scenario.step_s",
     "--seed": "set scenario.seed",
     "-?": "SUMO would print its help and not simulate",
@@ -412,12 +417,15 @@ def _absolute_sumo_paths(raw: dict, path) -> None:
     if not isinstance(table, dict):
         return
     here = Path(path).parent
-    for key in ("net_file", "route_files", "additional_files"):
+
+    def absolute(f):
+        return str((here / f).resolve()) if isinstance(f, str) and not _in_sumo_home(f) else f
+
+    for key in ("config_file", "net_file", "route_files", "additional_files"):
         v = table.get(key)
-        if isinstance(v, str):
-            table[key] = str((here / v).resolve())
-        elif isinstance(v, list):
-            table[key] = [str((here / f).resolve()) if isinstance(f, str) else f for f in v]
+        table[key] = [absolute(f) for f in v] if isinstance(v, list) else absolute(v)
+        if v is None:
+            del table[key]
 
 
 def _merge(base: dict, top: dict) -> dict:
@@ -674,8 +682,12 @@ def _sumo(path, table) -> dict:
         "timeout_s": 60.0,
         **t,
     }
-    if "net_file" not in t:
-        raise ScenarioError(f"{path}: sumo.net_file: missing")
+    config = None
+    if "config_file" in t:
+        out["config_file"], config = _sumo_config(path, t["config_file"])
+    if "net_file" not in t and not (config or {}).get("net_file"):
+        why = " (sumo.config_file names no net-file)" if config is not None else ""
+        raise ScenarioError(f"{path}: sumo.net_file: missing{why}")
     for arg in out["sumo_args"]:
         option = arg.partition("=")[0]
         if option in _FORBIDDEN_SUMO_ARGS:
@@ -684,20 +696,109 @@ def _sumo(path, table) -> dict:
                 f"({_FORBIDDEN_SUMO_ARGS[option]})"
             )
     for key in ("net_file", "route_files", "additional_files"):
+        if key not in out:
+            continue  # the net from the config
         files = [out[key]] if key == "net_file" else out[key]
         resolved = []
         for f in files:
-            p = (here / f).resolve()
+            p = _sumo_path(path, f"sumo.{key}", here, f)
             if not p.is_file():
                 raise ScenarioError(f"{path}: sumo.{key}: no such file {f!r} (looked for {p})")
             resolved.append(str(p))
         out[key] = resolved[0] if key == "net_file" else resolved
+    # what the config gives and the table does not: SUMO reads it from the config, and the
+    # run needs the files too (the net to draw, the route files to check vehicles against)
+    out["from_config"] = [k for k in (config or {}) if k not in t]
+    for key in out["from_config"]:
+        out[key] = config[key]
     if "vehicles" in out:
         if "route" in out and "route_edges" in out:
             raise ScenarioError(f"{path}: sumo.route: expected at most one of route, route_edges")
     elif ("route" in out) == ("route_edges" in out):
         raise ScenarioError(f"{path}: sumo.route: expected exactly one of route, route_edges")
     return out
+
+
+SUMO_HOME_PREFIX = "${SUMO_HOME}"
+_CONFIG_INPUTS = {  # the .sumocfg options a run needs to know, by their long and short names
+    "net-file": "net_file",
+    "n": "net_file",
+    "route-files": "route_files",
+    "r": "route_files",
+    "additional-files": "additional_files",
+    "a": "additional_files",
+}
+
+
+def _in_sumo_home(f: str) -> bool:
+    return f.startswith(SUMO_HOME_PREFIX)
+
+
+def sumo_home() -> str | None:
+    """SUMO's folder: the eclipse-sumo wheel's (the SUMO that runs), else $SUMO_HOME."""
+    import os
+
+    try:
+        import sumo  # the eclipse-sumo wheel; not libsumo or traci
+
+        return str(sumo.SUMO_HOME)
+    except ImportError:
+        return os.environ.get("SUMO_HOME") or None
+
+
+def _sumo_path(path, field: str, here: Path, f: str) -> Path:
+    """A file path of the [sumo] table: ``${SUMO_HOME}/...`` or relative to ``here``."""
+    if not _in_sumo_home(f):
+        return (here / f).resolve()
+    home = sumo_home()
+    if home is None:
+        raise ScenarioError(
+            f"{path}: {field}: got {show(f)}, expected SUMO_HOME to be known (install the "
+            "eclipse-sumo wheel or set the SUMO_HOME environment variable)"
+        )
+    return (Path(home) / f.removeprefix(SUMO_HOME_PREFIX).lstrip("/\\")).resolve()
+
+
+def _sumo_config(path, value: str) -> tuple[str, dict]:
+    """sumo.config_file checked (a .sumocfg that exists and is XML) and resolved, with the
+    input files it names (resolved against its own folder, as SUMO does; each must exist)."""
+    import xml.etree.ElementTree as ET
+
+    field = "sumo.config_file"
+    p = _sumo_path(path, field, Path(path).parent, value)
+    if p.suffix != ".sumocfg":
+        raise ScenarioError(
+            f"{path}: {field}: got {show(value)}, expected a SUMO configuration file (.sumocfg)"
+        )
+    if not p.is_file():
+        raise ScenarioError(f"{path}: {field}: no such file {value!r} (looked for {p})")
+    try:
+        root = ET.parse(p).getroot()
+    except ET.ParseError as e:
+        raise ScenarioError(
+            f"{path}: {field}: {value}: not valid XML ({e}), expected a SUMO configuration"
+        ) from None
+    except OSError as e:
+        raise ScenarioError(f"{path}: {field}: cannot read {p}: {e.strerror}") from None
+    inputs: dict = {}
+    for el in root.iter():
+        key = _CONFIG_INPUTS.get(el.tag)
+        if key is None or el.get("value") is None:
+            continue
+        files = []
+        for f in (x.strip() for x in el.get("value").split(",")):
+            if not f:
+                continue
+            q = _sumo_path(path, field, p.parent, f)
+            if not q.is_file():
+                raise ScenarioError(
+                    f"{path}: {field}: its {el.tag} {f!r} does not exist (looked for {q})"
+                )
+            files.append(str(q))
+        inputs[key] = files[0] if key == "net_file" and files else files
+    if inputs.get("net_file") == []:
+        del inputs["net_file"]
+    return str(p), inputs
 
 
 def _obstacles(path, rows) -> Obstacles:

@@ -129,12 +129,15 @@ def _absolute(raw: dict, source: Path) -> dict:
         sc["extends"] = str((here / sc["extends"]).resolve())
     sumo = raw.get("sumo")
     if isinstance(sumo, dict):
-        for key in ("net_file", "route_files", "additional_files"):
+        def absolute(f):  # ${SUMO_HOME}/... is kept: it means the same anywhere
+            return str((here / f).resolve()) if isinstance(f, str) and f[:1] != "$" else f
+
+        for key in ("config_file", "net_file", "route_files", "additional_files"):
             v = sumo.get(key)
             if isinstance(v, str):
-                sumo[key] = str((here / v).resolve())
+                sumo[key] = absolute(v)
             elif isinstance(v, list):
-                sumo[key] = [str((here / f).resolve()) if isinstance(f, str) else f for f in v]
+                sumo[key] = [absolute(f) for f in v]
     return raw
 
 

@@ -272,7 +272,8 @@ def _preflight(binary, args) -> None:
             kept.append(a)
     try:
         res = subprocess.run(
-            [binary, *kept, "--end", "0", "--no-step-log", "--no-warnings"],
+            # begin 0 too: a configuration file (-c) may begin later than the end of 0
+            [binary, *kept, "--begin", "0", "--end", "0", "--no-step-log", "--no-warnings"],
             capture_output=True,
             text=True,
             timeout=PREFLIGHT_TIMEOUT_S,
