@@ -231,6 +231,7 @@ def run(
                 polygon_obstacles=s["polygon_obstacles"],
                 recorder=recorder,
                 log=log,
+                summary_file=False,  # the runner writes its own summary.json
             )
         steps = math.ceil(scenario.duration_s / scenario.step_s - 1e-9)
         # what a process that dies before the end leaves: a summary that says it did not finish
@@ -293,6 +294,7 @@ def _summary(scenario: Scenario, platoon, wall0: float) -> dict:
     if platoon is not None:
         summary.update(platoon.summary())
         summary["n_agents"] = scenario.agents.n
+        summary["net_file"] = scenario.sumo["net_file"]  # the same file, as the scenario says
     return summary
 
 

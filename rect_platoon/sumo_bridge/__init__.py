@@ -40,7 +40,14 @@ from .conventions import (
 )
 from .obstacles import SCENARIO_POLYGON_PREFIX, Surroundings, rectangle_of_polygon
 from .platoon import Event, Platoon
-from .route import STOP_STATES, YieldingReference, link_state, path_formation_for, route_path
+from .route import (
+    STOP_STATES,
+    YieldingReference,
+    link_state,
+    net_file,
+    path_formation_for,
+    route_path,
+)
 
 __all__ = [
     "INVALID_M",
@@ -63,6 +70,7 @@ __all__ = [
     "heading_rad_to_sumo_angle_deg",
     "is_libsumo",
     "link_state",
+    "net_file",
     "path_formation_for",
     "read_poses",
     "read_sizes",

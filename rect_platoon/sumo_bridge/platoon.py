@@ -18,11 +18,12 @@ from ..core.controller import FormationController
 from ..core.formations import Subset
 from ..core.model import Agents, ControlParams, Obstacles
 from ..metrics import FormationClock, formation_errors
-from ..recording import Recorder
+from ..outcome import COMPLETED, FAILED, finish, one_line, status_of
+from ..recording import Recorder, write_summary
 from .api import VAR_ANGLE, VAR_POSITION, StepListener, SumoError, is_libsumo, sumo_exceptions
 from .conventions import front_to_centre, read_sizes, write_poses
 from .obstacles import Surroundings
-from .route import YieldingReference
+from .route import YieldingReference, net_file
 
 
 # ----- the plug-in --------------------------------------------------------------------------------
@@ -70,6 +71,11 @@ class Platoon(StepListener):
         obstacles; ``polygon_types`` restricts them to those types.
     recorder : a :class:`~rect_platoon.recording.Recorder` to write trajectories.csv and
         obstacles.csv as the run goes, or None.
+    summary_file : with a recorder, write summary.json (:meth:`summary` and how the run
+        ended: ``status`` "failed" with the error when the ``with`` block ended in one) into
+        its folder when closed, so that ``rect-platoon plot`` and ``report`` read the run as
+        any other, its network drawn (``net_file``). The headless runner writes its own
+        (False).
     read : how poses are read: "calls" (getPosition, getAngle), "subscriptions" (one result
         per step), or "auto": subscriptions over traci, calls with libsumo (measured faster).
     yield_on_road : for a road-following formation (one with ``set_speed``, a
@@ -109,6 +115,7 @@ class Platoon(StepListener):
         lane_margin_m: float = 0.5,
         check_known: bool = True,
         read: str = "auto",
+        summary_file: bool = True,
     ):
         if sum(x is not None for x in (vehicles, prefix, vtype)) != 1:
             raise ValueError("vehicles, prefix, vtype: expected exactly one of them")
@@ -170,6 +177,10 @@ class Platoon(StepListener):
         self.sumo_collisions: dict[tuple[str, str], dict] = {}
         self.obstacles_seen: dict[tuple[str, str], str] = {}
         self.last_command = None
+        self.net_file = net_file(conn)  # for the summary: plots draw the network
+        self.summary_file = summary_file
+        self._ending: tuple[str, str | None] = (COMPLETED, None)
+        self._summary_written = False
         self.surroundings = Surroundings(
             conn,
             obstacles if obstacles is not None else Obstacles(),
@@ -197,7 +208,11 @@ class Platoon(StepListener):
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
-        """Close however the block ends; an exception goes on to the caller."""
+        """Close however the block ends; an exception goes on to the caller (and, with a
+        recorder, the summary says how the block ended)."""
+        if exc is not None:
+            status = status_of(exc)
+            self._ending = (status, one_line(exc) if status == FAILED else None)
         try:
             if self.recorder is not None:
                 self.recorder.close()
@@ -457,7 +472,11 @@ class Platoon(StepListener):
         Measured with libsumo 1.28: closing while a vehicle is off-road (moved by moveToXY
         with keepRoute=2 away from every lane) and then starting SUMO again in the same process
         segfaults in the new run's first simulationStep. Removing them first avoids it.
+        With a recorder (and ``summary_file``) summary.json is written first.
         """
+        if self.recorder is not None and self.summary_file and not self._summary_written:
+            self._summary_written = True
+            write_summary(self.recorder.out_dir, finish(self.summary(), *self._ending))
         for vid in self.ids:
             try:
                 if self._subscribe:
@@ -473,6 +492,7 @@ class Platoon(StepListener):
         """The run's figures in the schema of the kinematic backend, plus SUMO's own."""
         out = {
             "backend": "sumo",
+            "net_file": self.net_file,  # the network SUMO loaded
             "n_agents": self.n_slots,
             "controlled_at_end": list(self.ids),
             "steps": self.steps,

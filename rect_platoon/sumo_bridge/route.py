@@ -4,6 +4,8 @@ traffic rules that reference keeps (it slows for what is in its lanes and stops 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import shapely
 
@@ -88,6 +90,16 @@ def path_formation_for(conn, shape, edges, speed_mps, lane_index=0, leader_xy=No
     return PathFormation(
         shape, path, speed_mps, start_m=start, links=[(a, (f, t)) for a, f, t in links]
     )
+
+
+def net_file(conn) -> str | None:
+    """The network file SUMO loaded (its ``net-file`` option), an absolute path; None when
+    SUMO does not say."""
+    try:
+        value = conn.simulation.getOption("net-file")
+    except (AttributeError, *sumo_exceptions()):
+        return None
+    return str(Path(value).resolve()) if value else None
 
 
 def link_state(conn, link) -> str:
