@@ -31,7 +31,8 @@ def _add(conn, prefix, n=3):
             f"{prefix}{k}", "platoon_route", typeID="platoon_car", depart="now",
             departLane="1", departPos=str(40 - 10 * k), departSpeed="0",
         )  # fmt: skip
-    conn.simulationStep()
+    while not {f"{prefix}{k}" for k in range(n)} <= set(conn.vehicle.getIDList()):
+        conn.simulationStep()  # they depart
 
 
 def _platoon(conn, prefix, out):
@@ -93,6 +94,8 @@ def test_a_plugin_runs_folder_plotted_draws_the_network(tmp_path):
     road = shapely.union_all([shapely.Polygon(p.vertices) for p in drawn["road"].get_paths()])
     tr = pd.read_csv(tmp_path / "run" / "trajectories.csv")
     assert shapely.contains_xy(road, tr.x_m.to_numpy(), tr.y_m.to_numpy()).all()
+    lead = tr[tr.agent_id == "b.0"]
+    assert lead.x_m.iloc[-1] - lead.x_m.iloc[0] > 20.0  # it drove east along the route
     # and the command line writes the figures
     assert cli.main(["plot", str(tmp_path / "run")]) == 0
     assert (tmp_path / "run" / "snapshots.png").stat().st_size > 0

@@ -39,7 +39,7 @@ from .conventions import (
     write_poses,
 )
 from .obstacles import SCENARIO_POLYGON_PREFIX, Surroundings, rectangle_of_polygon
-from .platoon import Event, Platoon
+from .platoon import OWNER_PARAMETER, Event, Platoon
 from .route import (
     STOP_STATES,
     YieldingReference,
@@ -51,6 +51,7 @@ from .route import (
 
 __all__ = [
     "INVALID_M",
+    "OWNER_PARAMETER",
     "PREFLIGHT_TIMEOUT_S",
     "SCENARIO_POLYGON_PREFIX",
     "STOP_STATES",

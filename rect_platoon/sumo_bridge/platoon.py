@@ -25,6 +25,7 @@ from .conventions import front_to_centre, read_sizes, write_poses
 from .obstacles import Surroundings
 from .route import YieldingReference, net_file
 
+OWNER_PARAMETER = "rect_platoon.platoon"  # a controlled vehicle's SUMO parameter: its platoon
 
 # ----- the plug-in --------------------------------------------------------------------------------
 @dataclass
@@ -89,6 +90,11 @@ class Platoon(StepListener):
         instead of going round them through the oncoming lane, and Algorithm 1 is left with
         what does stand in the way.
     log : called with each :class:`Event` (default: nothing).
+    name : this platoon's name (default: one unique in this process). Several platoons may
+        run in one simulation, each its own ``Platoon`` (its own formation object and
+        recorder folder): each sees the others' vehicles as traffic, and a vehicle is
+        controlled by the first that picks it up, which marks it in SUMO (the vehicle
+        parameter :data:`OWNER_PARAMETER`); the others leave it alone (logged once).
     """
 
     def __init__(
@@ -116,10 +122,12 @@ class Platoon(StepListener):
         check_known: bool = True,
         read: str = "auto",
         summary_file: bool = True,
+        name: str | None = None,
     ):
         if sum(x is not None for x in (vehicles, prefix, vtype)) != 1:
             raise ValueError("vehicles, prefix, vtype: expected exactly one of them")
         self.conn = conn
+        self.name = name or f"platoon-{id(self):x}"
         self.formation = formation
         self.params = params or ControlParams()
         self.n_slots = formation.n
@@ -287,6 +295,11 @@ class Platoon(StepListener):
         free = [s for s in range(self.n_slots) if s not in self.slots]
         old_ids, old_slots = list(self.ids), list(self.slots)
         for vid in new:
+            owner = conn.vehicle.getParameter(vid, OWNER_PARAMETER)
+            if owner and owner != self.name:
+                self._not_wanted.add(vid)
+                self._event(t, vid, f"not controlled: platoon {owner!r} controls it")
+                continue
             if self.listed is not None:
                 slot = self.listed.index(vid)
             elif free:
@@ -298,6 +311,7 @@ class Platoon(StepListener):
                 continue
             if conn.vehicle.isStoppedParking(vid):
                 continue  # moveToXY is ignored while parking: take it when it drives
+            conn.vehicle.setParameter(vid, OWNER_PARAMETER, self.name)
             conn.vehicle.setSpeedMode(vid, 0)
             conn.vehicle.setLaneChangeMode(vid, 0)
             if self._subscribe:
@@ -492,6 +506,7 @@ class Platoon(StepListener):
         """The run's figures in the schema of the kinematic backend, plus SUMO's own."""
         out = {
             "backend": "sumo",
+            "platoon": self.name,
             "net_file": self.net_file,  # the network SUMO loaded
             "n_agents": self.n_slots,
             "controlled_at_end": list(self.ids),
