@@ -177,3 +177,13 @@ def test_sumo_home_prefix(tmp_path, monkeypatch):
         "SUMO_HOME to be known",
     ):
         load(path)
+
+
+def test_a_scenario_extending_one_with_a_config_keeps_its_paths(tmp_path):
+    (tmp_path / "elsewhere").mkdir()
+    path = tmp_path / "elsewhere" / "mine.toml"
+    path.write_text(f'[scenario]\nextends = "{CROSS}"\nname = "mine"\n')
+    s = load(path)
+    assert s.sumo["config_file"] == str(GAME / "cross.sumocfg")
+    assert s.sumo["additional_files"] == [str(GAME / "cross" / "cross.tls.add.xml")]
+    assert s.sumo["net_file"] == str(GAME / "cross" / "cross.net.xml")
