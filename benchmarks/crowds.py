@@ -39,7 +39,7 @@ Methods, in the same run, from the same start poses to the same goals:
   corners stick out). Neighbour distance R_i, 10 neighbours, time horizons 2 s, max speed
   2 m/s; preferred velocity towards the goal, (g - p) / |g - p| min(2 m/s, |g - p| / DT),
   plus a random perturbation of at most 1e-4 m/s (seeded), as RVO2's example programs add to
-  break symmetric equilibria (without it the swaps deadlock at the centre). The figure is
+  break symmetric equilibria (it does not break the swaps' jam here). The figure is
   ``do_step``'s CPU time. ORCA moves circles: the rectangle drawn for an ORCA agent has its
   circle's centre and its velocity's heading (kept from the last step while its speed is
   below 0.05 m/s; the start heading until it first moves).
@@ -64,10 +64,12 @@ Measured for every method, at every outer step:
   1 - |g - p(t)| / |g - p(0)|, at T, the controller's last step time (for ORCA its value at
   the same T, so that the two compare at equal simulated time).
 
-How long each runs. Every method runs until every agent has arrived, or it has stalled (its
-best progress so far grew by less than 1e-4 over the last 30 s), or the layout's time cap
-(six times the longest straight-line travel time at 2 m/s: 165 / 375 / 525 s for the
-crossings at N = 100 / 500 / 1000, 180 s for the swaps, 240 s for the mixed fleet). The
+How long each runs. Every method runs until every agent has arrived or the layout's time cap
+(eight times the longest straight-line travel time at 2 m/s: 220 / 500 / 700 s for the
+crossings at N = 100 / 500 / 1000, 240 s for the swaps, 320 s for the mixed fleet). ORCA also
+stops when it has stalled: its best progress so far grew by less than 1e-4 over the last 30 s
+(its agents keep no state but their velocities, so such a jam stays; the controller is not
+stopped so: its Algorithm 1 resolved a 40 s near-standstill of the swap of 50 after it). The
 controller also stops once its step calls have used the layout's CPU budget (full run:
 crossing 60 / 180 / 240 s, swap 20 60 s, swap 50 120 s, mixed 120 s; ``--quick``: a quarter),
 so that a full run on today's sub-stepping ends in about 20 minutes. The table's "stop"
@@ -100,8 +102,8 @@ GAP_M = 2.0  # the crossing: gap between neighbours in a block, and block to cro
 ARRIVED_M = 0.5  # rect_platoon.metrics.FORMATION_POSITION_TOL_M
 OVERLAP_M2 = 1e-9
 STANDING_MPS = 0.05  # an ORCA agent slower than this keeps its last heading
-STALL_S, STALL_GAIN = 30.0, 1e-4  # stalled: best progress grew less than this in STALL_S
-CAP_FACTOR = 6  # time cap: this many times the longest straight-line travel time
+STALL_S, STALL_GAIN = 30.0, 1e-4  # ORCA stalled: best progress grew less than this in STALL_S
+CAP_FACTOR = 8  # time cap: this many times the longest straight-line travel time
 PERTURB_M_S = 1e-4  # RVO2's own examples perturb the preferred velocity by up to this
 ORCA_NEIGHBOURS = 10
 ORCA_HORIZON_S = 2.0
@@ -257,8 +259,8 @@ def circle_gap_below(xy, radius_m, mu_m: float) -> bool:
 class Run:
     """What one method did on one layout, step by step."""
 
-    def __init__(self, layout: Layout, method: str):
-        self.layout, self.method = layout, method
+    def __init__(self, layout: Layout, method: str, stalls: bool):
+        self.layout, self.method, self.stalls = layout, method, stalls
         self.cpu_ms: list[float] = []
         self.interacting: list[bool] = []
         self.substeps: list[int] = []
@@ -271,8 +273,9 @@ class Run:
         self.stop = "time cap"
 
     def after_step(self, q) -> bool:
-        """Record the poses after a step; True once every agent has arrived, or when the
-        best progress so far has grown by less than STALL_GAIN over the last STALL_S."""
+        """Record the poses after a step; True once every agent has arrived, or (if the run
+        ``stalls``) when the best progress so far grew by less than STALL_GAIN over the last
+        STALL_S."""
         d = np.hypot(*(self.layout.goal[:, :2] - q[:, :2]).T)
         self.progress.append(float(np.mean(1 - d / self.d0)))
         self.best.append(max(self.best[-1], self.progress[-1]))
@@ -282,7 +285,11 @@ class Run:
             self.stop = "arrived"
             return True
         window = round(STALL_S / DT)
-        if len(self.best) > window and self.best[-1] - self.best[-1 - window] < STALL_GAIN:
+        if (
+            self.stalls
+            and len(self.best) > window
+            and self.best[-1] - self.best[-1 - window] < STALL_GAIN
+        ):
             self.stop = "stalled"
             return True
         return False
@@ -345,7 +352,7 @@ def run_controller(layout: Layout) -> Run:
     formation = Formation("points", layout.n, points=tuple(map(tuple, layout.goal)))
     ctl = FormationController(params, agents, formation)
     obstacles = Obstacles()
-    run = Run(layout, "controller")
+    run = Run(layout, "controller", stalls=False)
     q = layout.q0.copy()
     # sub-steps an outer step takes with nobody near: DT in pieces of at most max_substep_s
     free = math.ceil(DT / params.max_substep_s - 1e-9)
@@ -384,7 +391,9 @@ def run_orca(layout: Layout, radius: str):
     for a, p in enumerate(layout.q0):
         sim.add_agent((float(p[0]), float(p[1])))
         sim.set_agent_radius(a, float(r[a]))
-    run = Run(layout, f"ORCA {radius}")
+    # ORCA's agents keep no state but their velocities: a jam that has not moved in STALL_S
+    # stays (the controller's Algorithm 1 can resolve one after a long wait, so it never stalls)
+    run = Run(layout, f"ORCA {radius}", stalls=True)
     q = layout.q0.copy()
     goal = layout.goal[:, :2]
     rng = np.random.default_rng(0)
