@@ -68,13 +68,14 @@ How long each runs. Every method runs until every agent has arrived or the layou
 (eight times the longest straight-line travel time at 2 m/s: 220 / 500 / 700 s for the
 crossings at N = 100 / 500 / 1000, 240 s for the swaps, 320 s for the mixed fleet). ORCA also
 stops when it has stalled: its best progress so far grew by less than 1e-4 over the last 30 s
-(its agents keep no state but their velocities, so such a jam stays; the controller is not
-stopped so: its Algorithm 1 resolved a 40 s near-standstill of the swap of 50 after it). The
+(its agents keep no state but their velocities, so such a jam is taken as final; the
+controller is never stopped so: its Algorithm 1 ended a 40 s near-standstill of the swap of
+50 and every agent arrived). The
 controller also stops once its step calls have used the layout's CPU budget (full run:
 crossing 60 / 180 / 240 s, swap 20 60 s, swap 50 120 s, mixed 120 s; ``--quick``: a quarter),
-so that a full run on today's sub-stepping ends in about 20 minutes. The table's "stop"
-column says which rule ended each run, "steps" how many outer steps were run (every one of
-them timed), "T" how far that reached.
+so that a full run on today's sub-stepping ends in about 20 minutes. The table's "steps run"
+column gives the outer steps run (every one of them timed), the simulated time they reached
+(the controller's is T) and which rule ended the run.
 
 The figures go to benchmarks/crowds_results.json in a full run (``--json PATH`` to choose;
 ``--quick`` and ``--smoke`` write nothing unless given ``--json``).
@@ -391,8 +392,8 @@ def run_orca(layout: Layout, radius: str):
     for a, p in enumerate(layout.q0):
         sim.add_agent((float(p[0]), float(p[1])))
         sim.set_agent_radius(a, float(r[a]))
-    # ORCA's agents keep no state but their velocities: a jam that has not moved in STALL_S
-    # stays (the controller's Algorithm 1 can resolve one after a long wait, so it never stalls)
+    # ORCA's agents keep no state but their velocities: a jam that has not moved in STALL_S is
+    # taken as final (the controller's Algorithm 1 can end one after a long wait: never stalled)
     run = Run(layout, f"ORCA {radius}", stalls=True)
     q = layout.q0.copy()
     goal = layout.goal[:, :2]
