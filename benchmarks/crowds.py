@@ -5,8 +5,9 @@
 (``--smoke``: tiny layouts of 4-8 agents, 10 steps, to check that the script runs;
 tests/test_benchmarks.py. ``--quick``: the full layouts with a quarter of the CPU budgets.)
 
-Layouts (every agent holonomic, max speed 2 m/s, max turn rate 1 rad/s; outer steps of
-DT = 0.1 s; agents in the order given, agent 0 having the highest priority):
+Layouts (every agent holonomic, max speed 2 m/s, max turn rate 1 rad/s unless ``--turn-rate``
+says otherwise (inf: none); outer steps of DT = 0.1 s; agents in the order given, agent 0
+having the highest priority; ``--only swap mixed`` runs the layouts whose names start so):
 
 * **crossing N** (N = 100, 500, 1000): two blocks of N/2 agents of 3 m x 1 m, 2 m apart
   edge to edge (centre pitch 5 m along the heading, 3 m across it), crossing each other at
@@ -472,18 +473,36 @@ HEADER = (
 )
 
 
+def set_turn_rate(radps: float) -> None:
+    """The controller's agents' turn-rate limit (``--turn-rate``; ORCA has none)."""
+    global MAX_TURN_RADPS
+    MAX_TURN_RADPS = radps
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="a quarter of the CPU budgets")
     p.add_argument("--smoke", action="store_true", help="tiny layouts, a few steps: does it run?")
     p.add_argument("--json", default=None, help="write the figures here (full run: %s)" % RESULTS)
+    p.add_argument(
+        "--turn-rate",
+        type=float,
+        default=MAX_TURN_RADPS,
+        help="the agents' turn-rate limit, rad/s (inf: none; default %(default)s)",
+    )
+    p.add_argument("--only", nargs="*", default=None, help="layouts whose names start so")
     a = p.parse_args()
+    if not a.turn_rate > 0:
+        p.error(f"--turn-rate: expected a positive number or inf, got {a.turn_rate}")
+    set_turn_rate(a.turn_rate)
     mode = "smoke" if a.smoke else "quick" if a.quick else "full"
     json_path = a.json or (RESULTS if mode == "full" else None)
     wall0 = time.time()
     warm_up()
     lines, figures, have_orca = [], {}, True
     for layout in layouts(mode):
+        if a.only and not any(layout.name.startswith(name) for name in a.only):
+            continue
         ctl = run_controller(layout)
         runs = [ctl] + [run_orca(layout, radius) for radius in ("circ", "half-L")]
         have_orca = have_orca and runs[1] is not None
@@ -500,8 +519,8 @@ def main():
             lines.append(row(layout, run, fig, ref, fig["progress_at_T"]))
         print(f"{layout.name}: done ({time.time() - wall0:.0f} s wall so far)", flush=True)
 
-    print(f"\nCrowds ({mode} run; DT = {DT} s; CPU time per step call; progress at T, the "
-          "controller's last step time)\n")  # fmt: skip
+    print(f"\nCrowds ({mode} run; DT = {DT} s; controller turn-rate limit {MAX_TURN_RADPS} rad/s; "
+          "CPU time per step call; progress at T, the controller's last step time)\n")  # fmt: skip
     print(HEADER)
     print("\n".join(lines))
     if not have_orca:

@@ -313,3 +313,24 @@ def test_local_substeps_keep_cross_cluster_gaps(monkeypatch):
 def test_without_the_cross_cluster_budget_agents_collide(monkeypatch):
     least, _ = _cross_cluster_run(monkeypatch, keep_budget=False)
     assert least < 0
+
+
+@pytest.mark.parametrize("cap", [5.0, 1.0])
+def test_the_heading_push_is_bounded(cap):
+    # two 3 x 1 m agents 8 cm apart, one turned against the other: the barrier's slope asks
+    # for a turn of hundreds of rad/s; the push turns each at most so fast that its corners
+    # move at push_corner_speed_mps, in the same sense as the unbounded push
+    q = np.array([[0.0, 0.0, 0.3], [0.0, 1.5, 0.0]])
+    agents = Agents(np.full(2, 3.0), np.full(2, 1.0))
+    formation = Formation("points", 2, points=tuple(map(tuple, q)))
+    r = np.hypot(3.0, 1.0) / 2
+    free = FormationController(ControlParams(push_corner_speed_mps=np.inf), agents, formation)
+    unbounded = free.command(0.0, q, Obstacles())
+    assert 0 < unbounded.agent_gap_m.min() < 0.2
+    assert np.abs(unbounded.repulse[:, 2]).max() * r > 10 * cap  # what the cap is for
+    ctl = FormationController(ControlParams(push_corner_speed_mps=cap), agents, formation)
+    cmd = ctl.command(0.0, q, Obstacles())
+    assert np.all(np.abs(cmd.repulse[:, 2]) * r <= cap + 1e-12)
+    turning = np.abs(unbounded.repulse[:, 2]) > 1e-9
+    assert np.all(np.sign(cmd.repulse[turning, 2]) == np.sign(unbounded.repulse[turning, 2]))
+    np.testing.assert_allclose(cmd.repulse[:, :2], unbounded.repulse[:, :2])  # translation kept

@@ -75,7 +75,7 @@ class ControlParams:
     min_substep_s: float = 1e-3
     kernel: str = "auto"
     car_heading_weight_m: float = 1.0
-    push_corner_speed_mps: float = 5.0
+    push_corner_speed_mps: float = 10.0
 
     def __post_init__(self):
         for name in (
