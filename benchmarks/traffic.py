@@ -60,9 +60,10 @@ folder and TraCI calls): a vType ``platoon_car`` (4.5 m x 1.8 m, maxSpeed 10 m/s
 run the four cars' maxSpeed is set to 8 m/s, the platoon's reference speed), the four cars
 (departing at ``warmup_s`` on the route's first edge, 10 m apart, speed 0), two cars parked
 (``<stop parking="true">``) on the right lane of two edges of the route, and pedestrians: at
-the route's junctions that have crossings, persons walking across the route's edges there
-(every 6 s); on networks without sidewalks or crossings, persons walking along the route's
-edges on the road. Signals left by the game on its "manual" program (phases of 10000 s that
+the route's junctions that have crossings, persons walking across the route there (one every
+6 s); on networks without sidewalks or crossings, one person on each of the route's second to
+fourth edge walking along it on the road, facing the traffic, setting off at the end of the
+warm-up. Signals left by the game on its "manual" program (phases of 10000 s that
 the player switches) are put on the network's own cycling program in both runs.
 """
 
@@ -316,16 +317,22 @@ def extra_routes_xml(conn, net: Network, plan: dict) -> str:
             walks += walks_across(conn, j, edges[k], edges[k + 1])
         kind = "across the route at its junctions' crossings"
     else:
-        # no sidewalks and no crossings: persons walk along the route's edges, on the road
+        # no sidewalks and no crossings: persons walk along the route's edges on the road,
+        # facing the traffic (so each is met for a few seconds, not followed at walking pace)
         for e in edges[1:4]:
             length = conn.lane.getLength(f"{e}_0")
-            walks.append((e, 1.0, e, length - 1.0))
-        kind = "along the route's edges on the road (the network has no sidewalks or crossings)"
+            walks.append((e, length - 1.0, e, 1.0))
+        kind = (
+            "along the route's edges on the road, facing the traffic (the network has no "
+            "sidewalks or crossings)"
+        )
     if walks:
-        period = 6.0
+        # crossings: one person every 6 s from 20 s before the warm-up ends; on the road: one
+        # person on each of the three edges, setting off at the end of the warm-up
+        period = 6.0 if plan["crossing_junctions"] else 0.0
+        t = max(0.0, net.warmup_s - 20.0) if period else net.warmup_s
         n = 0
-        t = max(0.0, net.warmup_s - 20.0)
-        while t < t_end:
+        while (t < t_end) if period else (n < len(walks)):
             fe, fp, te, tp = walks[n % len(walks)]
             edges_attr = f'from="{fe}" to="{te}"' if fe != te else f'edges="{fe}"'
             out.append(
@@ -334,7 +341,8 @@ def extra_routes_xml(conn, net: Network, plan: dict) -> str:
             )
             n += 1
             t += period
-        persons = [f"{n} persons walking {kind}, one every {period:.0f} s"]
+        when = f"one every {period:.0f} s" if period else f"setting off at {t:.0f} s"
+        persons = [f"{n} persons walking {kind}, {when}"]
     out.append("</routes>")
     plan["parked"] = parked
     plan["pedestrians"] = persons
@@ -350,7 +358,8 @@ def run_one(net: Network, mode: str, out_dir: Path) -> dict:
     from rect_platoon.sumo_bridge import Platoon, front_to_centre, path_formation_for, start
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f"traffic_{net.name}_"))
+    tmp = out_dir / "sumo_files"  # the added route file, SUMO's warnings, the configs' outputs
+    tmp.mkdir(exist_ok=True)
     # a first, short start to plan the route and write the additions (the same for both runs)
     conn = start(sumo_args(net, tmp, None))
     try:
@@ -515,8 +524,10 @@ class Observer:
         for c in conn.simulation.getCollisions():
             key = (c.collider, c.victim)
             if key not in self.collisions:
-                self.collisions[key] = {"time_s": now, "collider": c.collider,
-                                        "victim": c.victim, "type": c.type, "lane": c.lane}  # fmt: skip
+                self.collisions[key] = {
+                    "time_s": now, "collider": c.collider, "victim": c.victim,
+                    "type": c.type, "lane": c.lane,
+                }  # fmt: skip
         present = set(conn.vehicle.getIDList())
         cars = [v for v in CAR_IDS if v in present]
         mine = set(CAR_IDS)
@@ -797,7 +808,8 @@ def cell(info, key, fmt) -> str:
 def must_show(p: dict, s: dict) -> dict:
     """The issue's targets for the platoon on one network: {target: met}."""
     ratio = lambda a, b: (a / b) if a is not None and b else None  # noqa: E731
-    lead, last = ratio(p.get("leader_m"), s.get("leader_m")), ratio(p.get("last_m"), s.get("last_m"))
+    lead = ratio(p.get("leader_m"), s.get("leader_m"))
+    last = ratio(p.get("last_m"), s.get("last_m"))
     return {
         "0 veh-s standing in a junction": p.get("junction_standing_vs") == 0,
         "0 SUMO collisions with a controlled car": p.get("collisions_controlled") == 0,
@@ -834,8 +846,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--smoke", action="store_true", help="one network, ~10 s of simulation")
     ap.add_argument("--out", default=None, help="run folders (default: a temporary folder)")
-    ap.add_argument("--networks", nargs="*", default=None, help="a subset of the networks")
-    ap.add_argument("--child", nargs=3, metavar=("NETWORK", "MODE", "FOLDER"), help=argparse.SUPPRESS)
+    ap.add_argument(
+        "--networks", nargs="*", default=None, choices=[n.name for n in NETWORKS],
+        help="a subset of the networks",
+    )  # fmt: skip
+    ap.add_argument(
+        "--child", nargs=3, metavar=("NETWORK", "MODE", "FOLDER"), help=argparse.SUPPRESS
+    )
     ap.add_argument("--duration-s", type=float, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--warmup-s", type=float, default=None, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
@@ -847,7 +864,16 @@ def main(argv=None) -> int:
         nets = [n for n in nets if n.name in a.networks]
     if a.smoke:
         nets = [Network(**{**asdict(nets[0]), "duration_s": 10.0, "warmup_s": 5.0})]
-    out = Path(a.out) if a.out else Path(tempfile.mkdtemp(prefix="traffic_bench_"))
+    scratch = None if a.out else tempfile.TemporaryDirectory(prefix="traffic_bench_")
+    out = Path(a.out) if a.out else Path(scratch.name)
+    try:
+        return _benchmark(a, nets, out)
+    finally:
+        if scratch is not None:
+            scratch.cleanup()
+
+
+def _benchmark(a, nets, out: Path) -> int:
     t_all = time.perf_counter()
     rows, per_net = [], {}
     for net in nets:
@@ -861,7 +887,8 @@ def main(argv=None) -> int:
         per_net[net.name] = pair
     wall = time.perf_counter() - t_all
     print(f"Traffic benchmark: {N_CARS} cars in a column at {SPEED_MPS:g} m/s, the platoon "
-          f"(Platoon) against the same cars driven by SUMO; runs in {out}")  # fmt: skip
+          f"(Platoon) against the same cars driven by SUMO; run folders in "
+          f"{out if a.out else 'a temporary folder (--out DIR keeps them)'}")  # fmt: skip
     for net in nets:
         s = per_net[net.name]["sumo"]
         print(f"  {net.name}: {net.config}, route {len(s.get('edges', []))} edges "
@@ -879,9 +906,9 @@ def main(argv=None) -> int:
         targets = must_show(p, s) if "leader_m" in p else {}
         met = sum(targets.values())
         fmt = lambda r: "-" if r is None else f"{r:.2f}"  # noqa: E731
+        missed = ", ".join(k for k, v in targets.items() if not v)
         print(f"  {net.name}: leader {fmt(lr)}, last car {fmt(cr)}; targets met "
-              f"{met}/{len(targets)}" + (f" (not: {', '.join(k for k, v in targets.items() if not v)})"
-                                         if met < len(targets) else ""))  # fmt: skip
+              f"{met}/{len(targets)}" + (f" (not: {missed})" if missed else ""))  # fmt: skip
         summary[net.name] = {"leader_ratio": lr, "last_ratio": cr, "targets": targets}
     print(f"\nwall time {wall:.0f} s")
     if not a.smoke:
