@@ -50,6 +50,10 @@ splits, re-joins
 slip, reversing, turns on the spot
     :func:`rect_platoon.analysis.measures.car_motion` on the observed rectangles (rear axle
     0.3 of the length behind the centre, the bicycle model's default wheelbase 0.6 L).
+own decel max (m/s^2), own emergency warnings
+    the four cars' own hardest braking, from their mean speed along the route over 0.5 s
+    windows (the same for both runs), and SUMO's "performs emergency braking" warnings on the four
+    themselves (SUMO's view of a moved car's speed).
 least gaps (m)
     an independent shapely check over the observed rectangles: least distance between two of
     the four cars, and between one of them and any other vehicle (a rectangle) or person (a
@@ -116,7 +120,7 @@ class Network:
 
 NETWORKS = (
     Network("grid6", "grid6.sumocfg", "gneE28", "gneE29", duration_s=120.0),
-    Network("square", "square.sumocfg", "A0left0", "top1B1", duration_s=120.0),
+    Network("square", "square.sumocfg", "left0A0", "B1top1", duration_s=120.0),
     Network("fkk_in", "fkk_in.sumocfg", "737320747#4", "726514449", duration_s=80.0),
 )
 
@@ -459,12 +463,12 @@ def run_one(net: Network, mode: str, out_dir: Path) -> dict:
         write_summary(out_dir / "observed", {"backend": "sumo", "name": f"{net.name}-{mode}",
                                              "status": "completed" if error is None else "failed",
                                              "net_file": None})  # fmt: skip
-        info["warnings"] = sumo_warnings(tmp / "warnings.txt", obs.leader_at)
         route_line = route_line_of(conn, edges, plan["lane"])
     finally:
         if platoon is not None:
             platoon.close()
         conn.close()
+    info["warnings"] = sumo_warnings(tmp / "warnings.txt", obs.leader_at)  # complete once closed
     info.update(measure(out_dir / "observed", route_line, junctions, dt))
     return info
 
@@ -600,17 +604,22 @@ def sumo_warnings(path: Path, leader_at) -> dict:
     """SUMO's 'performs emergency braking' warnings, attributed by the braking vehicle's
     leader at that time (recorded with the hard braking)."""
     text = path.read_text(errors="replace") if path.exists() else ""
-    pat = re.compile(r"Vehicle '([^']+)' performs emergency braking.*?time=([\d.]+)")
-    caused = other = 0
+    pat = re.compile(r"Vehicle '([^']+)' performs emergency braking.*?time=(\d+(?:\.\d+)?)")
+    caused = other = own = 0
     for v, t in pat.findall(text):
-        if v in CAR_IDS:
+        if v in CAR_IDS:  # SUMO's view of one of the four itself (moved ones included)
+            own += 1
             continue
         lead = leader_at.get((v, round(float(t), 3)), "")
         if lead in CAR_IDS:
             caused += 1
         else:
             other += 1
-    return {"emergency_braking_caused": caused, "emergency_braking_other": other}
+    return {
+        "emergency_braking_caused": caused,
+        "emergency_braking_other": other,
+        "emergency_braking_own": own,
+    }
 
 
 # ----- the figures, from a recorded folder ---------------------------------------------------
@@ -673,6 +682,14 @@ def measure(folder: Path, route_xy: np.ndarray, junctions, dt: float) -> dict:
                 split, splits = True, splits + 1
             elif split and g < REJOIN_M:
                 split, rejoins = False, rejoins + 1
+    # the four cars' own braking: their mean speed along the route over 0.5 s windows (from the
+    # progress above: a SUMO lane change, a sideways jump of a lane width, or a turnaround does
+    # not count as speed; averaging over the window smooths the step-long glitches of SUMO's
+    # poses where a lane's length differs from its drawn shape)
+    w = max(1, round(0.5 / dt))
+    v_route = (prog[w:] - prog[:-w]) / (w * dt)
+    accel = (v_route[w:] - v_route[:-w]) / (w * dt)
+    accel = np.where(np.isfinite(accel), accel, 0.0)
     motion = car_motion(run, 0.6 * CAR_LENGTH_M)
     slip = np.degrees(motion["slip_rad"])
     gaps = shapely_gaps(run)
@@ -686,6 +703,7 @@ def measure(folder: Path, route_xy: np.ndarray, junctions, dt: float) -> dict:
         "rejoins": rejoins,
         "slip_p95_deg": float(np.percentile(slip, 95)) if slip.size else None,
         "slip_max_deg": float(slip.max()) if slip.size else None,
+        "max_decel_mps2": float(max(0.0, -accel.min())) if accel.size else None,
         "reversing_samples": motion["reversing"],
         "turns_on_spot": motion["turns_on_spot"],
         "moving_samples": motion["moving"],
@@ -787,6 +805,8 @@ COLUMNS = (
     ("collisions_background", "coll bg", "{}"),
     ("hard_braking_caused", "hard brake caused", "{}"),
     ("emergency_braking_caused", "emerg brake caused", "{}"),
+    ("max_decel_mps2", "own decel max m/s2", "{:.1f}"),
+    ("emergency_braking_own", "own emerg warn", "{}"),
     ("splits", "splits", "{}"),
     ("rejoins", "rejoins", "{}"),
     ("slip_p95_deg", "slip p95 deg", "{:.2f}"),
@@ -800,7 +820,7 @@ COLUMNS = (
 
 def cell(info, key, fmt) -> str:
     v = info.get(key)
-    if v is None and key.startswith("emergency"):
+    if v is None and key.startswith("emergency_"):
         v = (info.get("warnings") or {}).get(key)
     return "-" if v is None else fmt.format(v)
 
