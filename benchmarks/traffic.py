@@ -767,19 +767,18 @@ def shapely_gaps(run) -> dict:
 
 # ----- the benchmark: every network, both modes, each in its own process ---------------------
 def child(args) -> int:
-    net = next(n for n in NETWORKS if n.name == args.network)
-    if args.duration_s:
-        net = Network(**{**asdict(net), "duration_s": args.duration_s,
-                         "warmup_s": args.warmup_s})  # fmt: skip
+    """One run in this process: the network as JSON (its Network fields), the mode, the folder."""
+    net = Network(**json.loads(args.network))
     info = run_one(net, args.mode, Path(args.folder))
     (Path(args.folder) / "metrics.json").write_text(json.dumps(info, indent=1, default=str))
     return 0
 
 
-def run_in_process(net: Network, mode: str, folder: Path, smoke: bool) -> dict:
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--child", net.name, mode, str(folder)]
-    if smoke:
-        cmd += ["--duration-s", str(net.duration_s), "--warmup-s", str(net.warmup_s)]
+def run_in_process(net: Network, mode: str, folder: Path) -> dict:
+    """One run in a fresh Python process; a run that raises or crashes is a row with
+    ``failed``: its last line of error output (or the signal that ended it)."""
+    spec = json.dumps(asdict(net))
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--child", spec, mode, str(folder)]
     t = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=os.environ)
     wall = time.perf_counter() - t
@@ -873,8 +872,6 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--child", nargs=3, metavar=("NETWORK", "MODE", "FOLDER"), help=argparse.SUPPRESS
     )
-    ap.add_argument("--duration-s", type=float, default=None, help=argparse.SUPPRESS)
-    ap.add_argument("--warmup-s", type=float, default=None, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.child:
         a.network, a.mode, a.folder = a.child
@@ -899,7 +896,7 @@ def _benchmark(a, nets, out: Path) -> int:
     for net in nets:
         pair = {}
         for mode in ("sumo", "platoon"):
-            info = run_in_process(net, mode, out / net.name / mode, a.smoke)
+            info = run_in_process(net, mode, out / net.name / mode)
             pair[mode] = info
             rows.append(info)
             print(f"# {net.name} {mode}: {info.get('failed') or 'ok'} ({info['wall_s']:.0f} s)",

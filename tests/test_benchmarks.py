@@ -31,3 +31,22 @@ def test_benchmark_runs_in_smoke_mode(script):
     assert r.returncode == 0, f"{script.name} --smoke failed:\n{r.stderr[-3000:]}"
     assert "Traceback" not in r.stderr
     assert any(ch.isdigit() for ch in r.stdout), f"{script.name} printed no figures"
+
+
+def test_traffic_benchmark_reports_a_failed_run_and_goes_on(tmp_path, capsys):
+    """A run that fails (here: a route from an edge the network does not have) is a row
+    marked failed with its one-line error, in a separate process; the table still prints."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("traffic", ROOT / "benchmarks" / "traffic.py")
+    traffic = importlib.util.module_from_spec(spec)
+    sys.modules["traffic"] = traffic  # its dataclasses look their module up there
+    try:
+        spec.loader.exec_module(traffic)
+    finally:
+        del sys.modules["traffic"]
+    net = traffic.Network("grid6", "grid6.sumocfg", "no_such_edge", "gneE29", 5.0, 5.0)
+    info = traffic.run_in_process(net, "platoon", tmp_path / "run")
+    assert "no_such_edge" in info["failed"] and "\n" not in info["failed"]
+    traffic.print_table([info])
+    assert "FAILED" in capsys.readouterr().out
