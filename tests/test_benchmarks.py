@@ -17,7 +17,11 @@ SCRIPTS = sorted((ROOT / "benchmarks").glob("*.py"))
 def test_the_benchmarks_are_found():
     names = {p.name for p in SCRIPTS}
     assert {
-        "scale.py", "recorder.py", "report_bench.py", "sweep_throughput.py", "plugin_step.py"
+        "scale.py",
+        "recorder.py",
+        "report_bench.py",
+        "sweep_throughput.py",
+        "plugin_step.py",
     } <= names
 
 
