@@ -79,6 +79,10 @@ class Platoon(StepListener):
         (False).
     read : how poses are read: "calls" (getPosition, getAngle), "subscriptions" (one result
         per step), or "auto": subscriptions over traci, calls with libsumo (measured faster).
+    gather : how the other vehicles and persons are read: "context" (two network-wide context
+        subscriptions on junctions, the getters only for vehicles off every lane) or "calls"
+        (the getters for each); the obstacles are the same (see
+        :class:`~rect_platoon.sumo_bridge.obstacles.Surroundings`).
     yield_on_road : for a road-following formation (one with ``set_speed``, a
         :class:`PathFormation`): the reference drives like a car. Choice (the paper's
         reference ignores what is ahead): each step its speed is the largest, up to the
@@ -121,6 +125,7 @@ class Platoon(StepListener):
         lane_margin_m: float = 0.5,
         check_known: bool = True,
         read: str = "auto",
+        gather: str = "context",
         summary_file: bool = True,
         name: str | None = None,
     ):
@@ -194,6 +199,7 @@ class Platoon(StepListener):
             obstacles if obstacles is not None else Obstacles(),
             polygon_obstacles,
             polygon_types,
+            read=gather,
         )
 
     # ----- set-up -------------------------------------------------------------------------
@@ -498,6 +504,7 @@ class Platoon(StepListener):
                 self.conn.vehicle.remove(vid)
             except self.errors:
                 pass
+        self.surroundings.close()
         self.conn.simulationStep()
         self.ids, self.slots, self._controlled = [], [], set()
         self.controller = None

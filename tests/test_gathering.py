@@ -1,0 +1,170 @@
+"""The obstacles a Platoon gathers through network-wide context subscriptions are those the
+per-object getters give (the way they were gathered before): same IDs, poses, sizes,
+velocities and sources, step after step, in SUMO's busy fokr_bs_demo with its own traffic and
+pedestrians, with vehicles off every lane (moved with keepRoute=2, or left unmoved), with
+libsumo and traci."""
+
+from __future__ import annotations
+
+import importlib
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sumo
+
+from rect_platoon.core.formations import Formation
+from rect_platoon.core.model import Obstacles
+from rect_platoon.sumo_bridge import (
+    INVALID_M,
+    Platoon,
+    Surroundings,
+    front_to_centre,
+    path_formation_for,
+    sumo_binary,
+)
+
+CFG = Path(sumo.SUMO_HOME) / "tools" / "game" / "fokr_bs_demo.sumocfg"
+
+
+def reference(conn, others, q, reach):
+    """The obstacles as the getters give them, one object at a time (the earlier code),
+    kept by a brute-force range test: {(source, id): (row, velocity)}."""
+    out = {}
+    for vid in others:
+        fx, fy = conn.vehicle.getPosition(vid)
+        if fx == INVALID_M:
+            continue
+        L, W = conn.vehicle.getLength(vid), conn.vehicle.getWidth(vid)
+        x, y, h = front_to_centre(fx, fy, conn.vehicle.getAngle(vid), L)
+        parked = conn.vehicle.isStoppedParking(vid)
+        v = 0.0 if parked else conn.vehicle.getSpeed(vid)
+        bound = math.hypot(L, W) / 2
+        row, vel = (x, y, h, L, W), (v * math.cos(h), v * math.sin(h))
+        out[("parked" if parked else "vehicle", vid)] = (row, vel, bound)
+    for pid in conn.person.getIDList():
+        if conn.person.getVehicle(pid):
+            continue
+        L, W = conn.person.getLength(pid), conn.person.getWidth(pid)
+        x, y, h = front_to_centre(*conn.person.getPosition(pid), conn.person.getAngle(pid), L)
+        v = conn.person.getSpeed(pid)
+        r = math.hypot(L, W) / 2
+        out[("pedestrian", pid)] = ((x, y, r), (v * math.cos(h), v * math.sin(h)), r)
+    kept = {}
+    for key, (row, vel, bound) in out.items():
+        d = np.hypot(q[:, 0] - row[0], q[:, 1] - row[1])
+        if np.any(d <= reach + bound):
+            kept[key] = (row, vel)
+    return kept
+
+
+def as_dict(obs: Obstacles) -> dict:
+    out = {}
+    for k, key in enumerate(obs.rect_keys):
+        if key[0] != "polygon":
+            out[key] = (tuple(obs.rects[k]), tuple(obs.rect_velocity[k]))
+    for k, key in enumerate(obs.circle_keys):
+        out[key] = (tuple(obs.circles[k]), tuple(obs.circle_velocity[k]))
+    return out
+
+
+def assert_same(got: dict, want: dict, where: str):
+    assert set(got) == set(want), (
+        f"{where}: only gathered {sorted(set(got) - set(want))[:5]}, "
+        f"only in the reference {sorted(set(want) - set(got))[:5]}"
+    )
+    for key in want:
+        for a, b in zip(got[key], want[key]):
+            # the same values; the conversion runs on arrays instead of scalars, which
+            # may round the last bit differently
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-9, err_msg=f"{where}: {key}")
+
+
+def _start(api):
+    mod = importlib.import_module(api)
+    args = [sumo_binary(), "-c", str(CFG), "--no-step-log", "--no-warnings"]
+    if api == "traci":
+        mod.start(args, label="gathering")
+        return mod.getConnection("gathering")
+    mod.start(args)
+    return mod
+
+
+@pytest.mark.parametrize(
+    ("api", "warmup_s", "steps"), [("libsumo", 400.0, 200), ("traci", 150.0, 60)]
+)
+def test_context_gathering_equals_the_getters(api, warmup_s, steps):
+    conn = _start(api)
+    platoon = None
+    try:
+        dt = conn.simulation.getDeltaT()
+        for _ in range(round(warmup_s / dt)):
+            conn.simulationStep()
+        # into the demo's busiest street at that time (-2.10, the junction after it)
+        edges = list(conn.simulation.findRoute("-2", "-1.23", vType="veh_car").edges)
+        conn.route.add("platoon", edges)
+        for k in range(4):
+            conn.vehicle.add(
+                f"platoon.{k}", "platoon", typeID="veh_car", depart="now", departLane="best",
+                departPos=str(40 - 10 * k),
+            )  # fmt: skip
+        # one that parks beside the street the platoon takes
+        conn.vehicle.add("parker", "platoon", typeID="veh_car", depart="now", departLane="3")
+        conn.vehicle.setStop("parker", "-2.10", pos=25.0, laneIndex=3, duration=1e4, flags=1)
+        # two vehicles the test itself moves off every lane (SUMO's context results never
+        # hold them), one of them left unmoved now and then (its position then reads invalid)
+        for k in range(2):
+            conn.vehicle.add(f"offroad.{k}", "platoon", typeID="veh_car", depart="now")
+        wanted = {f"platoon.{k}" for k in range(4)} | {"offroad.0", "offroad.1", "parker"}
+        while not wanted <= set(conn.vehicle.getIDList()) or not conn.vehicle.isStoppedParking(
+            "parker"
+        ):
+            conn.simulationStep()
+        fx, fy = conn.vehicle.getPosition("platoon.0")
+        x, y, _ = front_to_centre(fx, fy, conn.vehicle.getAngle("platoon.0"), 5.0)
+        form = path_formation_for(
+            conn, Formation("column", 4, spacing_m=10.0), edges, 6.0,
+            lane_index=conn.vehicle.getLaneIndex("platoon.0"),
+            leader_xy=(float(x), float(y)),
+        )  # fmt: skip
+        platoon = Platoon(conn, form, prefix="platoon.", comm_range_m=25.0, sensing_range_m=30.0)
+        calls = Surroundings(conn, Obstacles(), read="calls")
+        assert platoon.surroundings.context is not None
+        seen = dict.fromkeys(("vehicle", "parked", "pedestrian", "near traffic", "near offroad"), 0)
+        for step in range(steps):
+            conn.simulationStep()
+            platoon.step()
+            present = set(conn.vehicle.getIDList())
+            others = present - set(platoon.ids)
+            q = platoon.last_q
+            reach = np.full(len(q), 60.0)  # further than the platoon senses: more to compare
+            want_near = reference(conn, others, q, reach)
+            want_all = reference(conn, others, q, np.full(len(q), 1e7))
+            for name, s in (("context", platoon.surroundings), ("calls", calls)):
+                assert_same(as_dict(s.gather(others, q, reach, 0.0)), want_near, f"{name} {step}")
+                got = as_dict(s.gather(others, q, np.full(len(q), 1e7), 0.0))
+                assert_same(got, want_all, f"{name} {step} all")
+            for key in want_near:
+                traffic = not key[1].startswith("offroad.")
+                seen["near traffic" if traffic else "near offroad"] += 1
+            for key in want_all:
+                seen[key[0]] += 1
+            # the off-road pair keeps beside the leader, 12 m to its left, off the road
+            hx, hy = math.cos(q[0, 2]), math.sin(q[0, 2])
+            for k in range(2) if step % 7 else range(1):
+                conn.vehicle.moveToXY(
+                    f"offroad.{k}", "", -1, q[0, 0] - 12 * hy + 6 * k * hx,
+                    q[0, 1] + 12 * hx + 6 * k * hy, angle=0.0, keepRoute=2,
+                )  # fmt: skip
+        platoon.close()
+        platoon = None
+    finally:
+        if platoon is not None:
+            platoon.close()
+        conn.close()
+    # the comparison covered traffic and pedestrians, near the platoon and all over the
+    # network, and the off-road vehicles
+    assert seen["near traffic"] > steps and seen["near offroad"] > steps, seen
+    assert seen["vehicle"] > 20 * steps and seen["pedestrian"] > steps, seen
+    assert seen["parked"] > steps // 2, seen
