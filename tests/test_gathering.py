@@ -1,5 +1,6 @@
-"""The obstacles a Platoon gathers through network-wide context subscriptions are those the
-per-object getters give (the way they were gathered before): same IDs, poses, sizes,
+"""The obstacles a Platoon gathers (vehicles prefiltered by position, persons through a context
+subscription on a POI that follows the platoon) are those the per-object getters give (the
+way they were gathered before): same IDs, poses, sizes,
 velocities and sources, step after step, in SUMO's busy fokr_bs_demo with its own traffic and
 pedestrians, with vehicles off every lane (moved with keepRoute=2, or left unmoved), with
 libsumo and traci."""
@@ -26,11 +27,12 @@ from rect_platoon.sumo_bridge import (
 )
 
 CFG = Path(sumo.SUMO_HOME) / "tools" / "game" / "fokr_bs_demo.sumocfg"
+FIXED_REACH = np.array([10.0, 25.0, 5.0, 120.0])  # the last car senses furthest
 
 
-def reference(conn, others, q, reach):
-    """The obstacles as the getters give them, one object at a time (the earlier code),
-    kept by a brute-force range test: {(source, id): (row, velocity)}."""
+def reference(conn, others):
+    """The obstacles as the getters give them, one object at a time (the earlier code):
+    {(source, id): (row, velocity, bounding radius)}."""
     out = {}
     for vid in others:
         fx, fy = conn.vehicle.getPosition(vid)
@@ -40,9 +42,8 @@ def reference(conn, others, q, reach):
         x, y, h = front_to_centre(fx, fy, conn.vehicle.getAngle(vid), L)
         parked = conn.vehicle.isStoppedParking(vid)
         v = 0.0 if parked else conn.vehicle.getSpeed(vid)
-        bound = math.hypot(L, W) / 2
         row, vel = (x, y, h, L, W), (v * math.cos(h), v * math.sin(h))
-        out[("parked" if parked else "vehicle", vid)] = (row, vel, bound)
+        out[("parked" if parked else "vehicle", vid)] = (row, vel, math.hypot(L, W) / 2)
     for pid in conn.person.getIDList():
         if conn.person.getVehicle(pid):
             continue
@@ -51,10 +52,14 @@ def reference(conn, others, q, reach):
         v = conn.person.getSpeed(pid)
         r = math.hypot(L, W) / 2
         out[("pedestrian", pid)] = ((x, y, r), (v * math.cos(h), v * math.sin(h)), r)
+    return out
+
+
+def within(objects, q, reach):
+    """Those some agent may sense, by brute force: {(source, id): (row, velocity)}."""
     kept = {}
-    for key, (row, vel, bound) in out.items():
-        d = np.hypot(q[:, 0] - row[0], q[:, 1] - row[1])
-        if np.any(d <= reach + bound):
+    for key, (row, vel, bound) in objects.items():
+        if np.any(np.hypot(q[:, 0] - row[0], q[:, 1] - row[1]) <= reach + bound):
             kept[key] = (row, vel)
     return kept
 
@@ -130,21 +135,32 @@ def test_context_gathering_equals_the_getters(api, warmup_s, steps):
         )  # fmt: skip
         platoon = Platoon(conn, form, prefix="platoon.", comm_range_m=25.0, sensing_range_m=30.0)
         calls = Surroundings(conn, Obstacles(), read="calls")
-        assert platoon.surroundings.context is not None
+        # its own POI, so that its network-wide range does not hide a short one of the others
+        wide = Surroundings(conn, Obstacles(), read="context")
+        assert platoon.surroundings.persons is not None
         seen = dict.fromkeys(("vehicle", "parked", "pedestrian", "near traffic", "near offroad"), 0)
+        rng = np.random.default_rng(13)
         for step in range(steps):
             conn.simulationStep()
             platoon.step()
             present = set(conn.vehicle.getIDList())
             others = present - set(platoon.ids)
             q = platoon.last_q
-            reach = np.full(len(q), 60.0)  # further than the platoon senses: more to compare
-            want_near = reference(conn, others, q, reach)
-            want_all = reference(conn, others, q, np.full(len(q), 1e7))
-            for name, s in (("context", platoon.surroundings), ("calls", calls)):
-                assert_same(as_dict(s.gather(others, q, reach, 0.0)), want_near, f"{name} {step}")
-                got = as_dict(s.gather(others, q, np.full(len(q), 1e7), 0.0))
-                assert_same(got, want_all, f"{name} {step} all")
+            objects = reference(conn, others)
+            want_all = within(objects, q, np.full(len(q), 1e7))
+            # further than the platoon's 30 m (more to compare, and many objects near the edge
+            # of the range): a fixed range for each car, and for the getters' instance one
+            # new every step
+            want_near = within(objects, q, FIXED_REACH)
+            reach = rng.uniform(20.0, 150.0, size=len(q))
+            everywhere = np.full(len(q), 1e7)
+            for name, s, r, want in (
+                ("context", platoon.surroundings, FIXED_REACH, want_near),
+                ("calls", calls, reach, within(objects, q, reach)),
+                ("context all", wide, everywhere, want_all),
+                ("calls all", calls, everywhere, want_all),
+            ):
+                assert_same(as_dict(s.gather(others, q, r, 0.0)), want, f"{name} {step}")
             for key in want_near:
                 traffic = not key[1].startswith("offroad.")
                 seen["near traffic" if traffic else "near offroad"] += 1

@@ -20,9 +20,8 @@ from pathlib import Path
 from traci.step import StepListener as StepListener
 
 VAR_POSITION, VAR_ANGLE = 0x42, 0x43  # TraCI's VAR_POSITION, VAR_ANGLE (the same in libsumo)
-# TraCI's VAR_SPEED, VAR_STOPSTATE, VAR_VEHICLE (a person's), and the context domains
-VAR_SPEED, VAR_STOPSTATE, VAR_VEHICLE = 0x40, 0xB5, 0xC3
-CMD_GET_VEHICLE_VARIABLE, CMD_GET_PERSON_VARIABLE = 0xA4, 0xAE
+# TraCI's VAR_SPEED, VAR_VEHICLE (a person's) and the persons' context domain
+VAR_SPEED, VAR_VEHICLE, CMD_GET_PERSON_VARIABLE = 0x40, 0xC3, 0xAE
 
 
 class SumoError(RuntimeError):

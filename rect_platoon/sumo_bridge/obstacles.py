@@ -17,11 +17,9 @@ from ..core.model import Obstacles
 from ..core.neighbours import obstacle_candidates
 from .api import (
     CMD_GET_PERSON_VARIABLE,
-    CMD_GET_VEHICLE_VARIABLE,
     VAR_ANGLE,
     VAR_POSITION,
     VAR_SPEED,
-    VAR_STOPSTATE,
     VAR_VEHICLE,
     sumo_exceptions,
 )
@@ -60,61 +58,61 @@ class _Seen:
     extra: dict = field(default_factory=dict)
 
 
-_VEHICLE_VARS = (VAR_POSITION, VAR_ANGLE, VAR_SPEED, VAR_STOPSTATE)
 _PERSON_VARS = (VAR_POSITION, VAR_ANGLE, VAR_SPEED, VAR_VEHICLE)
-_PARKING = 2  # the stop-state bit of a parking vehicle (traci's isStoppedParking)
+# how much further a person's context reaches than the agents' sensing ranges: a person's
+# front (its position) lies within half its length of its centre, and its circle reaches
+# half its diagonal further (0.3 m for SUMO's default pedestrian); what is left is slack for
+# the platoon moving between steps, so that the subscription is renewed rarely
+PERSON_MARGIN_M = 10.0
 
 
-class NetworkContext:
-    """Every vehicle on a lane and every person of the network in two results a step.
+class PersonContext:
+    """Every person within range of the platoon in one result a step.
 
-    Two context subscriptions, each on a junction (a junction is never removed, so no user
-    action can make SUMO's next step raise, as a removed ego vehicle does with libsumo), whose
-    range covers the whole network: SUMO's own R-tree search then returns every vehicle on
-    a lane or parked beside one, and every person on an edge (riding ones with their vehicle),
-    with the variables the obstacles need. Measured with SUMO 1.28: the values equal the
-    getters' (tests/test_gathering.py); vehicles off every lane (moved with keepRoute=2) are
-    never in a context result, so the caller reads those with the getters.
-
-    Returns None from :meth:`open` when the network has fewer than two junctions.
+    A context subscription for persons on a point of interest that the bridge adds and moves
+    with the platoon (a POI, not a vehicle: SUMO would drop a vehicle's subscription when the
+    vehicle leaves, and with libsumo raise in the next step when the user removed it). Its
+    range covers every agent's sensing range plus :data:`PERSON_MARGIN_M` from where the POI
+    stood in SUMO's last step; when the platoon has moved too far from it (or its ranges
+    shrank to less than half), the subscription is renewed at once (SUMO answers a new
+    subscription straight away). SUMO's result holds each
+    person on an edge whose position is within range, a riding one too (with its vehicle).
+    This replaces ``person.getIDList``, which walks every person SUMO has loaded (departed or
+    not: 1500-3600 of them in fokr_bs_demo) and then one call per person and value.
     """
 
-    def __init__(self, conn, vehicle_ego: str, person_ego: str, range_m: float):
+    def __init__(self, conn, poi_id: str):
         self.conn = conn
-        self.egos = {CMD_GET_VEHICLE_VARIABLE: vehicle_ego, CMD_GET_PERSON_VARIABLE: person_ego}
-        self.range_m = range_m
-        for domain in self.egos:
-            self._subscribe(domain)
+        self.poi_id = poi_id
+        self.range_m = 0.0
+        self._at: np.ndarray | None = None
 
-    @classmethod
-    def open(cls, conn) -> "NetworkContext | None":
-        junctions = [j for j in conn.junction.getIDList() if not j.startswith(":")]
-        if len(junctions) < 2:
-            return None
-        (x0, y0), (x1, y1) = conn.simulation.getNetBoundary()
-        # from a junction inside the boundary, its diagonal reaches every lane; the margin
-        # covers vehicles parked beside a lane at the network's edge
-        return cls(conn, junctions[0], junctions[-1], math.hypot(x1 - x0, y1 - y0) + 1000.0)
-
-    def _subscribe(self, domain):
-        variables = _VEHICLE_VARS if domain == CMD_GET_VEHICLE_VARIABLE else _PERSON_VARS
-        self.conn.junction.subscribeContext(self.egos[domain], domain, self.range_m, variables)
-
-    def results(self, domain) -> dict:
-        """{ID: {variable: value}} as of SUMO's last step."""
-        found = self.conn.junction.getContextSubscriptionResults(self.egos[domain])
-        if not found:
-            # empty, or gone: another Platoon on the same junction closed and unsubscribed it
-            self._subscribe(domain)
-            found = self.conn.junction.getContextSubscriptionResults(self.egos[domain])
-        return found or {}
+    def results(self, q, reach) -> dict:
+        """{person ID: {variable: value}} for the persons some agent (centre poses ``q``,
+        sensing ranges ``reach``) may sense, and a few more."""
+        poi = self.conn.poi
+        if self._at is None:
+            self._at = q[:, :2].mean(axis=0)
+            poi.add(self.poi_id, *map(float, self._at), (0, 0, 0, 0), poiType="rect_platoon")
+        need = float((np.hypot(*(q[:, :2] - self._at).T) + reach).max()) + PERSON_MARGIN_M
+        if not need <= self.range_m <= 2 * need + PERSON_MARGIN_M:  # too short, or too long
+            self.range_m = need + PERSON_MARGIN_M
+            poi.subscribeContext(self.poi_id, CMD_GET_PERSON_VARIABLE, self.range_m, _PERSON_VARS)
+        found = poi.getContextSubscriptionResults(self.poi_id) or {}
+        # where SUMO's next step finds the persons from
+        self._at = q[:, :2].mean(axis=0)
+        poi.setPosition(self.poi_id, *map(float, self._at))
+        return found
 
     def close(self) -> None:
-        for domain, ego in self.egos.items():
-            try:
-                self.conn.junction.unsubscribeContext(ego, domain, self.range_m)
-            except sumo_exceptions():
-                pass
+        if self._at is None:
+            return
+        try:
+            self.conn.poi.unsubscribeContext(self.poi_id, CMD_GET_PERSON_VARIABLE, self.range_m)
+            self.conn.poi.remove(self.poi_id)
+        except sumo_exceptions():
+            pass
+        self._at = None
 
 
 @dataclass
@@ -140,13 +138,15 @@ class Surroundings:
         added to SUMO as polygons so that sumo-gui shows them.
     polygon_obstacles : whether SUMO's own polygons are obstacles; ``polygon_types`` restricts
         them to those types.
-    read : how vehicles and persons are read: "context" (two context subscriptions covering
-        the network, :class:`NetworkContext`, plus the getters for vehicles off every lane)
-        or "calls" (the getters for every vehicle and person). Both give the same obstacles
-        (tests/test_gathering.py); "context" makes two calls a step instead of four or five
-        per vehicle and person, and no ``person.getIDList`` (which walks every person SUMO
-        has loaded, departed or not). "context" falls back to "calls" on a network with
-        fewer than two junctions.
+    read : how persons are read: "context" (:class:`PersonContext`) or "calls"
+        (``person.getIDList`` and the getters). Both give the same obstacles
+        (tests/test_gathering.py).
+
+    Vehicles are read with one call each (getPosition) and the rest only for those near
+    enough (:meth:`_vehicle_rows`). Not a context subscription: SUMO's would cost more inside
+    ``simulationStep`` than it saves and never holds vehicles off every lane (measured with
+    SUMO 1.28 in fokr_bs_demo: a network-wide context subscription for vehicles and one for
+    persons made each step 1.3 ms dearer).
     """
 
     def __init__(
@@ -162,20 +162,20 @@ class Surroundings:
         self._persons: dict[str, _Seen] = {}
         self._polygons: dict[str, tuple] = {}
         self.add_scenario_polygons(self.static)
-        self.context = NetworkContext.open(conn) if read == "context" else None
+        poi_id = f"{SCENARIO_POLYGON_PREFIX}persons-{id(self):x}"
+        self.persons = PersonContext(conn, poi_id) if read == "context" else None
 
     def close(self) -> None:
-        """End the context subscriptions (call before the connection closes)."""
-        if self.context is not None:
-            self.context.close()
-            self.context = None
+        """End the person context subscription and remove its POI (before SUMO closes)."""
+        if self.persons is not None:
+            self.persons.close()
 
     def gather(self, others, q, reach, t) -> Obstacles:
         """Everything an agent may sense: the vehicles ``others`` (parked or moving), persons,
         polygons, the scenario's obstacles at time ``t``. Only those within some agent's
         sensing range ``reach`` (one per row of the centre poses ``q``) are kept."""
-        rects = [self._vehicle_rows(others)]
-        circles = [self._person_rows()]
+        rects = [self._vehicle_rows(others, q, reach)]
+        circles = [self._person_rows(q, reach)]
         if self.polygon_obstacles:
             polygons = self._read_polygons()
             rects.append(
@@ -224,32 +224,30 @@ class Surroundings:
             self._persons[pid] = seen
         return seen
 
-    def _vehicle_rows(self, others) -> _Rows:
-        """The vehicles ``others`` as rectangles with their velocities: those in the context
-        result from it, the rest (off every lane) with the getters."""
-        found = self.context.results(CMD_GET_VEHICLE_VARIABLE) if self.context else {}
-        ids = [vid for vid in found if vid in others]
-        rows = [found[v] for v in ids]
-        front = [r[VAR_POSITION] for r in rows]
-        angle = [r[VAR_ANGLE] for r in rows]
-        parked = [(r[VAR_STOPSTATE] & _PARKING) == _PARKING for r in rows]
-        speed = [0.0 if p else r[VAR_SPEED] for r, p in zip(rows, parked)]
+    def _vehicle_rows(self, others, q, reach) -> _Rows:
+        """The vehicles ``others`` near enough as rectangles with their velocities.
+
+        One getPosition each; the other values only for those whose front is within
+        ``reach`` of some agent plus half their diagonal and half their length (the centre
+        lies within half the length of the front): a superset of those the exact test in
+        :meth:`gather` keeps, so nothing it would keep is left out.
+        """
         vehicle = self.conn.vehicle
-        for vid in [v for v in others if v not in found] if found else others:
-            fx, fy = vehicle.getPosition(vid)
-            if fx == INVALID_M:
-                continue  # off-road and not moved in the last step: not in the network now
-            is_parked = vehicle.isStoppedParking(vid)
-            ids.append(vid)
-            front.append((fx, fy))
-            angle.append(vehicle.getAngle(vid))
-            parked.append(is_parked)
-            speed.append(0.0 if is_parked else vehicle.getSpeed(vid))
-        sizes = [self._vehicle_size(v) for v in ids]
+        ids = list(others)
+        front = np.array(list(map(vehicle.getPosition, ids)), dtype=float).reshape(-1, 2)
+        # off-road and not moved in the last step: not in the network now
+        on = np.flatnonzero(front[:, 0] != INVALID_M)
+        sizes = [self._vehicle_size(ids[k]) for k in on]
         length = np.array([s.length_m for s in sizes], dtype=float)
         width = np.array([s.width_m for s in sizes], dtype=float)
-        front_a = np.array(front, dtype=float).reshape(-1, 2)
-        x, y, h = front_to_centre(front_a[:, 0], front_a[:, 1], np.array(angle, float), length)
+        reach_of = np.column_stack([front[on], np.hypot(length, width) / 2 + length / 2])
+        near = np.flatnonzero(_near(q, reach, reach_of, False))
+        ids = [ids[on[k]] for k in near]
+        front, length, width = front[on[near]], length[near], width[near]
+        angle = np.array(list(map(vehicle.getAngle, ids)), dtype=float)
+        parked = list(map(vehicle.isStoppedParking, ids))
+        speed = [0.0 if p else vehicle.getSpeed(v) for v, p in zip(ids, parked)]
+        x, y, h = front_to_centre(front[:, 0], front[:, 1], angle, length)
         v = np.asarray(speed, dtype=float)
         return _Rows(
             np.column_stack([x, y, h, length, width]),
@@ -258,10 +256,10 @@ class Surroundings:
             ["parked" if p else "vehicle" for p in parked],
         )
 
-    def _person_rows(self) -> _Rows:
+    def _person_rows(self, q, reach) -> _Rows:
         """Persons on foot as circles (a riding one is inside its vehicle)."""
-        if self.context is not None:
-            found = self.context.results(CMD_GET_PERSON_VARIABLE)
+        if self.persons is not None:
+            found = self.persons.results(q, reach)
             ids = [pid for pid, r in found.items() if not r[VAR_VEHICLE]]
             rows = [found[p] for p in ids]
             front = [r[VAR_POSITION] for r in rows]

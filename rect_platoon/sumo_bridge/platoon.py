@@ -79,10 +79,10 @@ class Platoon(StepListener):
         (False).
     read : how poses are read: "calls" (getPosition, getAngle), "subscriptions" (one result
         per step), or "auto": subscriptions over traci, calls with libsumo (measured faster).
-    gather : how the other vehicles and persons are read: "context" (two network-wide context
-        subscriptions on junctions, the getters only for vehicles off every lane) or "calls"
-        (the getters for each); the obstacles are the same (see
-        :class:`~rect_platoon.sumo_bridge.obstacles.Surroundings`).
+    gather : how persons are read: "context" (a context subscription on a POI the bridge
+        moves with the platoon, ``rect_platoon:persons-...``, removed when closed) or "calls"
+        (``person.getIDList`` and a getter per person and value); the obstacles are the same
+        (see :class:`~rect_platoon.sumo_bridge.obstacles.Surroundings`).
     yield_on_road : for a road-following formation (one with ``set_speed``, a
         :class:`PathFormation`): the reference drives like a car. Choice (the paper's
         reference ignores what is ahead): each step its speed is the largest, up to the
