@@ -3,7 +3,7 @@ subscription on a POI that follows the platoon) are those the per-object getters
 way they were gathered before): same IDs, poses, sizes,
 velocities and sources, step after step, in SUMO's busy fokr_bs_demo with its own traffic and
 pedestrians, with vehicles off every lane (moved with keepRoute=2, or left unmoved), with
-libsumo and traci."""
+libsumo and traci. And the Platoon's construction loaded every compiled kernel its steps use."""
 
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import sumo
 
+from rect_platoon.core import kernels
 from rect_platoon.core.formations import Formation
 from rect_platoon.core.model import Obstacles
 from rect_platoon.sumo_bridge import (
@@ -27,6 +28,7 @@ from rect_platoon.sumo_bridge import (
 )
 
 CFG = Path(sumo.SUMO_HOME) / "tools" / "game" / "fokr_bs_demo.sumocfg"
+KERNELS = ("_accumulate", "_rect_rect_pairs", "_rect_rect_all") if kernels.HAVE_NUMBA else ()
 FIXED_REACH = np.array([10.0, 25.0, 5.0, 120.0])  # the last car senses furthest
 
 
@@ -134,6 +136,9 @@ def test_context_gathering_equals_the_getters(api, warmup_s, steps):
             leader_xy=(float(x), float(y)),
         )  # fmt: skip
         platoon = Platoon(conn, form, prefix="platoon.", comm_range_m=25.0, sensing_range_m=30.0)
+        # its construction loaded every compiled kernel the steps use (numba compiles or
+        # loads one version per argument layout; one more would be loaded mid-step)
+        loaded = {name: list(getattr(kernels, name).signatures) for name in KERNELS}
         calls = Surroundings(conn, Obstacles(), read="calls")
         # its own POI, so that its network-wide range does not hide a short one of the others
         wide = Surroundings(conn, Obstacles(), read="context")
@@ -173,6 +178,7 @@ def test_context_gathering_equals_the_getters(api, warmup_s, steps):
                     f"offroad.{k}", "", -1, q[0, 0] - 12 * hy + 6 * k * hx,
                     q[0, 1] + 12 * hx + 6 * k * hy, angle=0.0, keepRoute=2,
                 )  # fmt: skip
+        assert {name: list(getattr(kernels, name).signatures) for name in KERNELS} == loaded
         platoon.close()
         platoon = None
     finally:

@@ -407,4 +407,35 @@ def _repulsion_slope(d, k, a, b, p):
     return out
 
 
-__all__ = ["AGENT", "TRACKING", "Command", "FormationController"]
+def warm_up(params: ControlParams) -> None:
+    """One step of the controller on a tiny problem (three close agents, rectangles and
+    circles near them), so that numba's kernels are loaded now, from its cache (or compiled
+    when there is none), rather than in the first real step.
+
+    Measured with numba 0.68: the first call of a cached kernel in a process sets up
+    numba's compiler context, 170-370 ms; every later call costs microseconds. A user calls
+    this where a pause is harmless (the SUMO plug-in does when it is constructed); nothing
+    is done with the numpy kernel.
+    """
+    if params.kernel == "numpy":
+        return
+    from .formations import Formation as _Formation
+
+    # three agents (several pairs: the kernels' arguments then have the strides of a real
+    # step; numba compiles, or loads, one version per memory layout), two of each obstacle
+    agents = Agents(np.full(3, 3.0), np.full(3, 1.0))
+    ctl = FormationController(params, agents, _Formation("line", 3, spacing_m=2.0))
+    q = np.array([[0.0, 0.0, 0.0], [0.0, 1.5, 0.1], [0.5, 3.0, -0.1]])
+    near = Obstacles(
+        np.array([[3.5, 0.0, 0.2, 3.0, 1.0], [3.5, 3.0, -0.2, 3.0, 1.0]]),
+        np.array([[0.0, -1.5, 0.3], [-3.0, 1.5, 0.3]]),
+        ("r1", "r2"),
+        ("c1", "c2"),
+        rect_velocity=np.array([[0.5, 0.0], [0.0, 0.0]]),
+        circle_velocity=np.array([[0.0, 0.5], [0.0, 0.0]]),
+    )
+    first = ctl.command(0.0, q, near)
+    ctl.step(0.0, q, 0.1, near, first=first)
+
+
+__all__ = ["AGENT", "TRACKING", "Command", "FormationController", "warm_up"]

@@ -237,7 +237,11 @@ class Surroundings:
         front = np.array(list(map(vehicle.getPosition, ids)), dtype=float).reshape(-1, 2)
         # off-road and not moved in the last step: not in the network now
         on = np.flatnonzero(front[:, 0] != INVALID_M)
-        sizes = [self._vehicle_size(ids[k]) for k in on]
+        seen = self._vehicles
+        for k in on:
+            if ids[k] not in seen:
+                self._vehicle_size(ids[k])
+        sizes = [seen[ids[k]] for k in on]
         length = np.array([s.length_m for s in sizes], dtype=float)
         width = np.array([s.width_m for s in sizes], dtype=float)
         reach_of = np.column_stack([front[on], np.hypot(length, width) / 2 + length / 2])

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.controller import FormationController
+from ..core.controller import FormationController, warm_up
 from ..core.formations import Subset
 from ..core.model import Agents, ControlParams, Obstacles
 from ..metrics import FormationClock, formation_errors
@@ -201,6 +201,9 @@ class Platoon(StepListener):
             polygon_types,
             read=gather,
         )
+        # numba's kernels load on their first call, 170-370 ms once a process: here, before
+        # the user's loop, rather than in the first step
+        warm_up(self.params)
 
     # ----- set-up -------------------------------------------------------------------------
     def _check_known(self, ids):

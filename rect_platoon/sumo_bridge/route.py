@@ -136,7 +136,16 @@ class YieldingReference:
         f = self.formation
         stop = length_m / 2 + self.standstill_gap_m
         look = f.speed_mps * self.headway_s + stop + 1.0
-        stops = [arc for arc, link in f.links if link_state(conn, link) in STOP_STATES]
+        # only a stop line some slot is short of by less than the look-ahead can change what
+        # clear_distance_m returns (it is at most the look-ahead): ask SUMO about those only
+        s0, _ = f.origin_m(t)
+        s_slot = s0 + f.offsets[:, 0]
+        first, last = float(s_slot.min()), float(s_slot.max()) + look
+        stops = [
+            arc
+            for arc, link in f.links
+            if first <= arc < last and link_state(conn, link) in STOP_STATES
+        ]
         free = f.clear_distance_m(
             t, obstacles.rects, obstacles.circles, width_m / 2 + self.lane_margin_m, look, stops
         )
