@@ -257,8 +257,14 @@ def first_step(warmup_s: float, cold_cache: bool, profile: bool) -> dict:
         code = FIRST_STEP.format(
             here=str(Path(__file__).resolve().parent), warmup_s=warmup_s, profile=profile
         )
+        # run from an empty folder: with -c the current folder comes first on sys.path
         r = subprocess.run(
-            [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=900
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=900,
+            cwd=cache,
         )
     if r.returncode != 0:
         raise SystemExit(f"plugin_step: the first-step subprocess failed:\n{r.stderr[-2000:]}")
