@@ -20,6 +20,8 @@ from pathlib import Path
 from traci.step import StepListener as StepListener
 
 VAR_POSITION, VAR_ANGLE = 0x42, 0x43  # TraCI's VAR_POSITION, VAR_ANGLE (the same in libsumo)
+# TraCI's VAR_SPEED, VAR_VEHICLE (a person's) and the persons' context domain
+VAR_SPEED, VAR_VEHICLE, CMD_GET_PERSON_VARIABLE = 0x40, 0xC3, 0xAE
 
 
 class SumoError(RuntimeError):

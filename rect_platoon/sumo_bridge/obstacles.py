@@ -15,6 +15,14 @@ import shapely
 
 from ..core.model import Obstacles
 from ..core.neighbours import obstacle_candidates
+from .api import (
+    CMD_GET_PERSON_VARIABLE,
+    VAR_ANGLE,
+    VAR_POSITION,
+    VAR_SPEED,
+    VAR_VEHICLE,
+    sumo_exceptions,
+)
 from .conventions import INVALID_M, front_to_centre
 
 SCENARIO_POLYGON_PREFIX = "rect_platoon:"  # polygons the bridge adds for scenario obstacles
@@ -50,6 +58,73 @@ class _Seen:
     extra: dict = field(default_factory=dict)
 
 
+_PERSON_VARS = (VAR_POSITION, VAR_ANGLE, VAR_SPEED, VAR_VEHICLE)
+# how much further a person's context reaches than the agents' sensing ranges: a person's
+# front (its position) lies within half its length of its centre, and its circle reaches
+# half its diagonal further (0.3 m for SUMO's default pedestrian); what is left is slack for
+# the platoon moving between steps, so that the subscription is renewed rarely
+PERSON_MARGIN_M = 10.0
+
+
+class PersonContext:
+    """Every person within range of the platoon in one result a step.
+
+    A context subscription for persons on a point of interest that the bridge adds and moves
+    with the platoon (a POI, not a vehicle: SUMO would drop a vehicle's subscription when the
+    vehicle leaves, and with libsumo raise in the next step when the user removed it). Its
+    range covers every agent's sensing range plus :data:`PERSON_MARGIN_M` from where the POI
+    stood in SUMO's last step; when the platoon has moved too far from it (or its ranges
+    shrank to less than half), the subscription is renewed at once (SUMO answers a new
+    subscription straight away). SUMO's result holds each
+    person on an edge whose position is within range, a riding one too (with its vehicle).
+    This replaces ``person.getIDList``, which walks every person SUMO has loaded (departed or
+    not: 1500-3600 of them in fokr_bs_demo) and then one call per person and value.
+    """
+
+    def __init__(self, conn, poi_id: str):
+        self.conn = conn
+        self.poi_id = poi_id
+        self.range_m = 0.0
+        self._at: np.ndarray | None = None
+
+    def results(self, q, reach) -> dict:
+        """{person ID: {variable: value}} for the persons some agent (centre poses ``q``,
+        sensing ranges ``reach``) may sense, and a few more."""
+        poi = self.conn.poi
+        if self._at is None:
+            self._at = q[:, :2].mean(axis=0)
+            poi.add(self.poi_id, *map(float, self._at), (0, 0, 0, 0), poiType="rect_platoon")
+        need = float((np.hypot(*(q[:, :2] - self._at).T) + reach).max()) + PERSON_MARGIN_M
+        if not need <= self.range_m <= 2 * need + PERSON_MARGIN_M:  # too short, or too long
+            self.range_m = need + PERSON_MARGIN_M
+            poi.subscribeContext(self.poi_id, CMD_GET_PERSON_VARIABLE, self.range_m, _PERSON_VARS)
+        found = poi.getContextSubscriptionResults(self.poi_id) or {}
+        # where SUMO's next step finds the persons from
+        self._at = q[:, :2].mean(axis=0)
+        poi.setPosition(self.poi_id, *map(float, self._at))
+        return found
+
+    def close(self) -> None:
+        if self._at is None:
+            return
+        try:
+            self.conn.poi.unsubscribeContext(self.poi_id, CMD_GET_PERSON_VARIABLE, self.range_m)
+            self.conn.poi.remove(self.poi_id)
+        except sumo_exceptions():
+            pass
+        self._at = None
+
+
+@dataclass
+class _Rows:
+    """Obstacles of one kind as arrays: rows (k, 5) rectangles or (k, 3) circles."""
+
+    rows: np.ndarray
+    velocity: np.ndarray
+    ids: list
+    sources: list
+
+
 class Surroundings:
     """The obstacles around a platoon in one SUMO simulation, gathered each step.
 
@@ -63,9 +138,22 @@ class Surroundings:
         added to SUMO as polygons so that sumo-gui shows them.
     polygon_obstacles : whether SUMO's own polygons are obstacles; ``polygon_types`` restricts
         them to those types.
+    read : how persons are read: "context" (:class:`PersonContext`) or "calls"
+        (``person.getIDList`` and the getters). Both give the same obstacles
+        (tests/test_gathering.py).
+
+    Vehicles are read with one call each (getPosition) and the rest only for those near
+    enough (:meth:`_vehicle_rows`). Not a context subscription: SUMO's would cost more inside
+    ``simulationStep`` than it saves and never holds vehicles off every lane (measured with
+    SUMO 1.28 in fokr_bs_demo: a network-wide context subscription for vehicles and one for
+    persons made each step 1.3 ms dearer).
     """
 
-    def __init__(self, conn, static: Obstacles, polygon_obstacles=True, polygon_types=None):
+    def __init__(
+        self, conn, static: Obstacles, polygon_obstacles=True, polygon_types=None, read="context"
+    ):
+        if read not in ("context", "calls"):
+            raise ValueError(f"read: expected 'context' or 'calls', got {read!r}")
         self.conn = conn
         self.static = static
         self.polygon_obstacles = polygon_obstacles
@@ -74,75 +162,130 @@ class Surroundings:
         self._persons: dict[str, _Seen] = {}
         self._polygons: dict[str, tuple] = {}
         self.add_scenario_polygons(self.static)
+        poi_id = f"{SCENARIO_POLYGON_PREFIX}persons-{id(self):x}"
+        self.persons = PersonContext(conn, poi_id) if read == "context" else None
+
+    def close(self) -> None:
+        """End the person context subscription and remove its POI (before SUMO closes)."""
+        if self.persons is not None:
+            self.persons.close()
 
     def gather(self, others, q, reach, t) -> Obstacles:
         """Everything an agent may sense: the vehicles ``others`` (parked or moving), persons,
         polygons, the scenario's obstacles at time ``t``. Only those within some agent's
         sensing range ``reach`` (one per row of the centre poses ``q``) are kept."""
-        conn = self.conn
-        rects, rect_v, rect_ids, rect_src = [], [], [], []
-        circles, circ_v, circ_ids, circ_src = [], [], [], []
-        for vid in others:
-            seen = self._vehicles.get(vid)
-            if seen is None:
-                seen = _Seen(conn.vehicle.getLength(vid), conn.vehicle.getWidth(vid))
-                self._vehicles[vid] = seen
-            fx, fy = conn.vehicle.getPosition(vid)
-            if fx == INVALID_M:
-                continue
-            x, y, h = front_to_centre(fx, fy, conn.vehicle.getAngle(vid), seen.length_m)
-            parked = conn.vehicle.isStoppedParking(vid)
-            v = 0.0 if parked else conn.vehicle.getSpeed(vid)
-            rects.append((x, y, h, seen.length_m, seen.width_m))
-            rect_v.append((v * math.cos(h), v * math.sin(h)))
-            rect_ids.append(vid)
-            rect_src.append("parked" if parked else "vehicle")
-        for pid in conn.person.getIDList():
-            if conn.person.getVehicle(pid):
-                continue  # riding: inside its vehicle
-            seen = self._persons.get(pid)
-            if seen is None:
-                seen = _Seen(conn.person.getLength(pid), conn.person.getWidth(pid))
-                self._persons[pid] = seen
-            fx, fy = conn.person.getPosition(pid)
-            x, y, h = front_to_centre(fx, fy, conn.person.getAngle(pid), seen.length_m)
-            v = conn.person.getSpeed(pid)
-            circles.append((x, y, math.hypot(seen.length_m, seen.width_m) / 2))
-            circ_v.append((v * math.cos(h), v * math.sin(h)))
-            circ_ids.append(pid)
-            circ_src.append("pedestrian")
+        rects = [self._vehicle_rows(others, q, reach)]
+        circles = [self._person_rows(q, reach)]
         if self.polygon_obstacles:
-            for pid, rect in self._read_polygons().items():
-                rects.append(rect)
-                rect_v.append((0.0, 0.0))
-                rect_ids.append(pid)
-                rect_src.append("polygon")
+            polygons = self._read_polygons()
+            rects.append(
+                _Rows(
+                    np.asarray(list(polygons.values()), dtype=float).reshape(-1, 5),
+                    np.zeros((len(polygons), 2)),
+                    list(polygons),
+                    ["polygon"] * len(polygons),
+                )
+            )
         s = self.static.advanced(t)  # itself when nothing moves
         if s is not self.static:
             self.add_scenario_polygons(s)
-        rects += [tuple(r) for r in s.rects]
-        rect_v += [tuple(v) for v in s.rect_velocity]
-        rect_ids += list(s.rect_ids)
-        rect_src += list(s.rect_sources)
-        circles += [tuple(c) for c in s.circles]
-        circ_v += [tuple(v) for v in s.circle_velocity]
-        circ_ids += list(s.circle_ids)
-        circ_src += list(s.circle_sources)
-
-        rects_a = np.asarray(rects, dtype=float).reshape(-1, 5)
-        circles_a = np.asarray(circles, dtype=float).reshape(-1, 3)
-        keep_r = _near(q, reach, rects_a, True)
-        keep_c = _near(q, reach, circles_a, False)
+        rects.append(_Rows(s.rects, s.rect_velocity, list(s.rect_ids), list(s.rect_sources)))
+        circles.append(
+            _Rows(s.circles, s.circle_velocity, list(s.circle_ids), list(s.circle_sources))
+        )
+        r, c = _joined(rects, 5), _joined(circles, 3)
+        keep_r = _near(q, reach, r.rows, True)
+        keep_c = _near(q, reach, c.rows, False)
         pick = lambda seq, keep: [x for x, k in zip(seq, keep) if k]  # noqa: E731
         return Obstacles(
-            rects_a[keep_r],
-            circles_a[keep_c],
-            tuple(pick(rect_ids, keep_r)),
-            tuple(pick(circ_ids, keep_c)),
-            tuple(pick(rect_src, keep_r)),
-            tuple(pick(circ_src, keep_c)),
-            rect_velocity=np.asarray(rect_v, dtype=float).reshape(-1, 2)[keep_r],
-            circle_velocity=np.asarray(circ_v, dtype=float).reshape(-1, 2)[keep_c],
+            r.rows[keep_r],
+            c.rows[keep_c],
+            tuple(pick(r.ids, keep_r)),
+            tuple(pick(c.ids, keep_c)),
+            tuple(pick(r.sources, keep_r)),
+            tuple(pick(c.sources, keep_c)),
+            rect_velocity=r.velocity[keep_r],
+            circle_velocity=c.velocity[keep_c],
+        )
+
+    # ----- vehicles and persons -----------------------------------------------------------
+    def _vehicle_size(self, vid) -> _Seen:
+        seen = self._vehicles.get(vid)
+        if seen is None:
+            seen = _Seen(self.conn.vehicle.getLength(vid), self.conn.vehicle.getWidth(vid))
+            self._vehicles[vid] = seen
+        return seen
+
+    def _person_size(self, pid) -> _Seen:
+        seen = self._persons.get(pid)
+        if seen is None:
+            seen = _Seen(self.conn.person.getLength(pid), self.conn.person.getWidth(pid))
+            seen.extra["radius_m"] = math.hypot(seen.length_m, seen.width_m) / 2
+            self._persons[pid] = seen
+        return seen
+
+    def _vehicle_rows(self, others, q, reach) -> _Rows:
+        """The vehicles ``others`` near enough as rectangles with their velocities.
+
+        One getPosition each; the other values only for those whose front is within
+        ``reach`` of some agent plus half their diagonal and half their length (the centre
+        lies within half the length of the front): a superset of those the exact test in
+        :meth:`gather` keeps, so nothing it would keep is left out.
+        """
+        vehicle = self.conn.vehicle
+        ids = list(others)
+        front = np.array(list(map(vehicle.getPosition, ids)), dtype=float).reshape(-1, 2)
+        # off-road and not moved in the last step: not in the network now
+        on = np.flatnonzero(front[:, 0] != INVALID_M)
+        seen = self._vehicles
+        for k in on:
+            if ids[k] not in seen:
+                self._vehicle_size(ids[k])
+        sizes = [seen[ids[k]] for k in on]
+        length = np.array([s.length_m for s in sizes], dtype=float)
+        width = np.array([s.width_m for s in sizes], dtype=float)
+        reach_of = np.column_stack([front[on], np.hypot(length, width) / 2 + length / 2])
+        near = np.flatnonzero(_near(q, reach, reach_of, False))
+        ids = [ids[on[k]] for k in near]
+        front, length, width = front[on[near]], length[near], width[near]
+        angle = np.array(list(map(vehicle.getAngle, ids)), dtype=float)
+        parked = list(map(vehicle.isStoppedParking, ids))
+        speed = [0.0 if p else vehicle.getSpeed(v) for v, p in zip(ids, parked)]
+        x, y, h = front_to_centre(front[:, 0], front[:, 1], angle, length)
+        v = np.asarray(speed, dtype=float)
+        return _Rows(
+            np.column_stack([x, y, h, length, width]),
+            np.column_stack([v * np.cos(h), v * np.sin(h)]),
+            ids,
+            ["parked" if p else "vehicle" for p in parked],
+        )
+
+    def _person_rows(self, q, reach) -> _Rows:
+        """Persons on foot as circles (a riding one is inside its vehicle)."""
+        if self.persons is not None:
+            found = self.persons.results(q, reach)
+            ids = [pid for pid, r in found.items() if not r[VAR_VEHICLE]]
+            rows = [found[p] for p in ids]
+            front = [r[VAR_POSITION] for r in rows]
+            angle = [r[VAR_ANGLE] for r in rows]
+            speed = [r[VAR_SPEED] for r in rows]
+        else:
+            person = self.conn.person
+            ids = [pid for pid in person.getIDList() if not person.getVehicle(pid)]
+            front = list(map(person.getPosition, ids))
+            angle = list(map(person.getAngle, ids))
+            speed = list(map(person.getSpeed, ids))
+        sizes = [self._person_size(p) for p in ids]
+        front_a = np.array(front, dtype=float).reshape(-1, 2)
+        length = np.array([s.length_m for s in sizes], dtype=float)
+        x, y, h = front_to_centre(front_a[:, 0], front_a[:, 1], np.array(angle, float), length)
+        v = np.asarray(speed, dtype=float)
+        radius = np.array([s.extra["radius_m"] for s in sizes], dtype=float)
+        return _Rows(
+            np.column_stack([x, y, radius]),
+            np.column_stack([v * np.cos(h), v * np.sin(h)]),
+            ids,
+            ["pedestrian"] * len(ids),
         )
 
     def _read_polygons(self) -> dict:
@@ -177,6 +320,15 @@ class Surroundings:
             self.conn.polygon.setShape(pid, shape)
         else:
             self.conn.polygon.add(pid, shape, (200, 60, 60, 255), fill=True, polygonType="obstacle")
+
+
+def _joined(parts: list[_Rows], width: int) -> _Rows:
+    return _Rows(
+        np.concatenate([np.asarray(p.rows, dtype=float).reshape(-1, width) for p in parts]),
+        np.concatenate([np.asarray(p.velocity, dtype=float).reshape(-1, 2) for p in parts]),
+        [i for p in parts for i in p.ids],
+        [x for p in parts for x in p.sources],
+    )
 
 
 def _near(q, reach, obstacles, rects: bool) -> np.ndarray:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.controller import FormationController
+from ..core.controller import FormationController, warm_up
 from ..core.formations import Subset
 from ..core.model import Agents, ControlParams, Obstacles
 from ..metrics import FormationClock, formation_errors
@@ -79,6 +79,10 @@ class Platoon(StepListener):
         (False).
     read : how poses are read: "calls" (getPosition, getAngle), "subscriptions" (one result
         per step), or "auto": subscriptions over traci, calls with libsumo (measured faster).
+    gather : how persons are read: "context" (a context subscription on a POI the bridge
+        moves with the platoon, ``rect_platoon:persons-...``, removed when closed) or "calls"
+        (``person.getIDList`` and a getter per person and value); the obstacles are the same
+        (see :class:`~rect_platoon.sumo_bridge.obstacles.Surroundings`).
     yield_on_road : for a road-following formation (one with ``set_speed``, a
         :class:`PathFormation`): the reference drives like a car. Choice (the paper's
         reference ignores what is ahead): each step its speed is the largest, up to the
@@ -121,6 +125,7 @@ class Platoon(StepListener):
         lane_margin_m: float = 0.5,
         check_known: bool = True,
         read: str = "auto",
+        gather: str = "context",
         summary_file: bool = True,
         name: str | None = None,
     ):
@@ -194,7 +199,11 @@ class Platoon(StepListener):
             obstacles if obstacles is not None else Obstacles(),
             polygon_obstacles,
             polygon_types,
+            read=gather,
         )
+        # numba's kernels load on their first call, 170-370 ms once a process: here, before
+        # the user's loop, rather than in the first step
+        warm_up(self.params)
 
     # ----- set-up -------------------------------------------------------------------------
     def _check_known(self, ids):
@@ -498,6 +507,7 @@ class Platoon(StepListener):
                 self.conn.vehicle.remove(vid)
             except self.errors:
                 pass
+        self.surroundings.close()
         self.conn.simulationStep()
         self.ids, self.slots, self._controlled = [], [], set()
         self.controller = None
