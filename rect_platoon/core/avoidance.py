@@ -16,7 +16,8 @@ docs/model.md):
   reference and has not come 5 cm closer for stall_time_s. If the neighbour is in its way it
   goes round it; if not (two agents turning into each other), it moves to the nearest spot
   where it fits turned to its heading reference (a one-point escape, "make room"). A
-  neighbour sitting on i's goal is never gone round: it has to move.
+  neighbour sitting on i's goal is never gone round: it has to move; unless i sits on the
+  neighbour's goal too (a swapped pair side by side: neither would ever move).
   ``agent_engagement = "distance"`` restores the paper's rule.
 * Yielding (lines 14-17, 35). An agent stands still (rho = 0) while a higher-priority agent
   (smaller index) goes round it; with ``yield_rule = "paper"`` not while it is engaged with
@@ -355,9 +356,15 @@ class Avoidance:
         swept straight to the goal, would touch o (to engage), or come within eta of it (to
         stay engaged: hysteresis). A circle counts as its bounding square here.
         """
-        # Choice: a neighbour sitting on i's goal is never gone round; it has to move.
+        # Choice: a neighbour sitting on i's goal is never gone round; it has to move. Unless
+        # i sits on the neighbour's goal too (two agents whose goals are swapped, side by
+        # side): then neither would ever move, so i goes round it like anything else in its
+        # way (and the one of lower priority yields while the other does).
         if key[0] == AGENT and self._point_distance(self.goal[i], key, shape) <= self.alpha[i]:
-            return False
+            j = key[1]
+            mine = point_rect(*self.goal[j], *q[i], self.length[i], self.width[i]).dist
+            if mine > self.alpha[j]:
+                return False
         if key[0] == CIRCLE:
             shape = (shape[0], shape[1], 0.0, 2 * shape[2], 2 * shape[2])
         d = self.goal[i] - q[i, :2]
