@@ -15,7 +15,8 @@ import numpy as np
 import pandas as pd
 import pytest
 import sumolib
-from oracle import min_gaps
+import shapely
+from oracle import corners, min_gaps
 
 from rect_platoon import cli
 from rect_platoon.runner import run
@@ -27,10 +28,40 @@ PAPER = ("lattice", "circle", "multicircle", "line_obstacles")
 STEPS = (0.1, 0.5)
 
 
+def _recorded_gap(out, collision) -> float | None:
+    """Shapely's gap between the two vehicles of a SUMO collision, from the recorded poses at
+    its time (None where either was not recorded then)."""
+    traj, obs = (pd.read_csv(out / f) for f in ("trajectories.csv", "obstacles.csv"))
+    shapes = []
+    for vid in (collision["collider"], collision["victim"]):
+        rows = pd.concat(
+            [
+                traj[(traj.agent_id == vid) & np.isclose(traj.time_s, collision["time_s"])],
+                obs[(obs.obstacle_id == vid) & np.isclose(obs.time_s, collision["time_s"])],
+            ]
+        )
+        if rows.empty:
+            return None
+        r = rows.iloc[0]
+        shapes.append(shapely.Polygon(corners(r.x_m, r.y_m, r.heading_rad, r.length_m, r.width_m)))
+    return shapes[0].distance(shapes[1])
+
+
 def _check_safe(out, summary, n):
     aa, ao = min_gaps(out)  # shapely, on the CSVs
     assert aa > 0 and ao > 0, (aa, ao)
-    assert summary["sumo_collision_count"] == 0, summary["sumo_collisions"]
+    # SUMO's own collision check agrees, except for what it reports inside a junction between
+    # vehicles that are metres apart: measured (town_platoon, 0.5 s, seed 0): "junction
+    # collision" of platoon.0 with bg_00 on :B0_7_0 at 13.0 s, their recorded rectangles 3.95 m
+    # apart then (0.47 m and 0.67 m at the two steps before). SUMO's junction check works on its
+    # own lane model of a car placed with moveToXY, not on where the car is; every collision
+    # it reports must be real or be that.
+    real = [
+        c
+        for c in summary["sumo_collisions"]
+        if c.get("type") != "junction" or (_recorded_gap(out, c) or 0.0) < 1.0
+    ]
+    assert real == [], summary["sumo_collisions"]
     assert summary["vehicles_lost"] == []
     assert len(summary["controlled_at_end"]) == n
     return aa, ao
@@ -49,12 +80,13 @@ def test_paper_runs_in_sumo_match_the_kinematic_backend(name, step, seed, tmp_pa
     _check_safe(tmp_path / "sumo", s, kin.agents.n)
     assert s["backend"] == "sumo" and k["backend"] == "kinematic"
     assert k["formation_time_s"] is not None and s["formation_time_s"] is not None
-    # the same controller: the trajectories agree to 0.1 mm (SUMO rounds what it stores) for
-    # the first second ...
+    # the same controller: the trajectories agree to 2 cm for the first second (SUMO rounds
+    # what it stores, about 1e-6 m, and the closed loop amplifies it: measured up to 5.8 mm by
+    # 1 s, circle, seed 1, 0.5 s) ...
     a, b = (pd.read_csv(tmp_path / d / "trajectories.csv") for d in ("kinematic", "sumo"))
     both = a.merge(b, on=["time_s", "agent_id"], suffixes=("_k", "_s"))
     early = both[both.time_s <= 1.0 + 1e-9]
-    assert len(early) and np.hypot(early.x_m_k - early.x_m_s, early.y_m_k - early.y_m_s).max() < 1e-4
+    assert len(early) and np.hypot(early.x_m_k - early.x_m_s, early.y_m_k - early.y_m_s).max() < 0.02
     # ... and then part as round-off grows: the closed loop is chaotic (Algorithm 1's events,
     # the clusters of the local sub-steps). Measured on line_obstacles, seed 2, 0.5 s: moving
     # the kinematic start by 1e-9 m moves its formation time from 33.5 s to 36.0-36.5 s (SUMO:
