@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-import sumolib
 import shapely
+import sumolib
 from oracle import corners, min_gaps
 
 from rect_platoon import cli
@@ -86,7 +86,8 @@ def test_paper_runs_in_sumo_match_the_kinematic_backend(name, step, seed, tmp_pa
     a, b = (pd.read_csv(tmp_path / d / "trajectories.csv") for d in ("kinematic", "sumo"))
     both = a.merge(b, on=["time_s", "agent_id"], suffixes=("_k", "_s"))
     early = both[both.time_s <= 1.0 + 1e-9]
-    assert len(early) and np.hypot(early.x_m_k - early.x_m_s, early.y_m_k - early.y_m_s).max() < 0.02
+    apart = np.hypot(early.x_m_k - early.x_m_s, early.y_m_k - early.y_m_s)
+    assert len(early) and apart.max() < 0.02
     # ... and then part as round-off grows: the closed loop is chaotic (Algorithm 1's events,
     # the clusters of the local sub-steps). Measured on line_obstacles, seed 2, 0.5 s: moving
     # the kinematic start by 1e-9 m moves its formation time from 33.5 s to 36.0-36.5 s (SUMO:

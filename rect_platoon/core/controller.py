@@ -15,6 +15,9 @@ every sub-step, in continuous time, not only at the sample points: no collision 
 length. Car-like agents (``Agents.model == "bicycle"``) move on arcs instead of straight
 lines; for them s_i is the swept bound of :func:`rect_platoon.core.vehicle.swept_bound_m`,
 the farthest any point of the rectangle travels on the arc, and the argument is unchanged.
+The sub-steps are local: only the clusters of agents near contact take short ones, each on its
+own clock, and a cross-cluster budget keeps the argument exact between clusters
+(:meth:`FormationController._advance`).
 
 Integration. The goal term of [49] with a tracked reference q_d(t) is linear,
 qdot = -c k (q - q_d) + qdot_d, and is integrated exactly over the sub-step (exponential
@@ -373,7 +376,8 @@ class FormationController:
             np.minimum.at(h, label[rows], np.maximum(wants[rows], p.min_substep_s))
             h = np.minimum(h[label], H - tau)
             h[rows & ~cluster] = H  # one piece
-            s = self._move(t + tau, q, h, cmd, d_ref / H, rows, np.minimum(bound, budget - used), twist)
+            cap = np.minimum(bound, budget - used)
+            s = self._move(t + tau, q, h, cmd, d_ref / H, rows, cap, twist)
             used += s
             tau = np.where(rows, tau + h, tau)
             rounds += 1
@@ -446,7 +450,9 @@ class FormationController:
         if cars.any():
             dq[cars] = 0.0
             v_want, kappa = twist
-            q[cars], s[cars] = self._car_motion(t[cars], q[cars], h[cars], v_want, kappa, bound[cars], cars)
+            q[cars], s[cars] = self._car_motion(
+                t[cars], q[cars], h[cars], v_want, kappa, bound[cars], cars
+            )
         q += dq
         return s
 
@@ -504,8 +510,9 @@ class FormationController:
         )
 
     def _car_twist(self, q, cmd: Command, car):
-        """The car-like agents' (the mask ``car``) wanted rear-axle speeds and curvatures: the twist nearest the
-        command [49] that a car can drive (core/vehicle.py), within the turn-rate limit."""
+        """The wanted rear-axle speeds and curvatures of the car-like agents ``car`` (a mask):
+        the twist nearest the command [49] that a car can drive (core/vehicle.py), within the
+        turn-rate limit."""
         ag, p = self.agents, self.params
         u = cmd.u[car].copy()
         wheelbase, km = ag.wheelbase_m[car], ag.max_curvature_1pm[car]
