@@ -148,28 +148,14 @@ class FormationController:
 
         close_pairs: list[tuple[int, int]] = []
         i, j, sees_ij, sees_ji = self.agent_pairs(q)
-        dist = np.zeros(0)
+        dist = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, clearance, agent_gap)
         if i.size:
-            pd = agent_pairs_distance(q, ag.length_m, ag.width_m, i, j, self._numba)
-            dist = pd.dist
-            dbeta = _repulsion_slope(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
-            # [29]: beta_ij enters phi once; each agent descends it w.r.t. its own pose
-            accumulate_pairs(
-                i, j, sees_ij, sees_ji, pd.dist, dbeta, pd.grad_i, pd.grad_j, grad, clearance,
-                agent_gap, self._numba,
-            )  # fmt: skip
-            close = pd.dist < p.mu_m
+            close = dist < p.mu_m
             close_pairs = [(a, b) for a, b in zip(i[close & sees_ij], j[close & sees_ij])]
             close_pairs += [(b, a) for a, b in zip(i[close & sees_ji], j[close & sees_ji])]
         self._pairs = (i, j, dist)  # the pairs in range and their gaps, for step()
-
-        # the longest sub-step each agent allows its moving obstacles, unseen ones included
-        v_max = float(obstacles.speeds_mps.max(initial=0.0))
-        obstacle_time = np.full(n, np.inf)
-        if v_max > 0:
-            obstacle_time[:] = p.guard_fraction * (ag.sensing_range_m - r) / (2 * v_max)
-        close_obstacles = self._obstacle_terms(
-            q, obstacles, None, grad, clearance, obstacle_gap, obstacle_time
+        close_obstacles, obstacle_time = self._obstacle_terms(
+            q, obstacles, None, grad, clearance, obstacle_gap
         )
 
         ahead = p.lookahead_s * q_f_dot[:, :2]
@@ -189,12 +175,7 @@ class FormationController:
         q_ref_dot[esc] = 0.0  # while avoiding, qdot_id = 0
 
         repulse = self._repulse(grad)
-        err = q - q_ref
-        err[:, 2] = wrap_angle(err[:, 2])  # Choice: heading error wrapped to (-pi, pi]
-        gain = np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
-        # [49]. Choice: rho gates the goal term only; a yielding agent still obeys the
-        # collision potential, so the agent it yields to can nudge it aside in a crowd.
-        u = rho[:, None] * (-gain * err + q_ref_dot) + repulse
+        u = self._law(q, q_ref, q_ref_dot, rho, repulse)
         return Command(
             rho,
             q_ref,
@@ -221,15 +202,48 @@ class FormationController:
         out[:, 2] = np.clip(out[:, 2], -limit, limit)
         return out
 
-    def _obstacle_terms(
-        self, q, obstacles, rows, grad, clearance, obstacle_gap, obstacle_time, tau=None, drift=0.0
-    ):
-        """The obstacle potential [32] of the agents ``rows`` (a mask; None: all), added in
-        place to grad, clearance, obstacle_gap and obstacle_time; returns the close
-        obstacles (agent, kind, index) for Algorithm 1. ``tau`` (n,): each agent sees the
-        moving obstacles where they are that long after ``obstacles`` (who moved at most
-        ``drift`` metres since)."""
+    def _pair_terms(self, q, i, j, sees_ij, sees_ji, grad, clearance, gap) -> np.ndarray:
+        """The collision potential [29] of the agent pairs (i, j), added in place to grad,
+        clearance (what each sees) and gap (all its pairs); returns the pairs' gaps."""
         p, ag = self.params, self.agents
+        if not i.size:
+            return np.zeros(0)
+        pd = agent_pairs_distance(q, ag.length_m, ag.width_m, i, j, self._numba)
+        dbeta = _repulsion_slope(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
+        # [29]: beta_ij enters phi once; each agent descends it w.r.t. its own pose
+        accumulate_pairs(
+            i, j, sees_ij, sees_ji, pd.dist, dbeta, pd.grad_i, pd.grad_j, grad, clearance, gap,
+            self._numba,
+        )  # fmt: skip
+        return pd.dist
+
+    def _law(self, q, q_ref, q_ref_dot, rho, repulse) -> np.ndarray:
+        """u of [49] from the references, rho and the repulsion."""
+        err = q - q_ref
+        err[:, 2] = wrap_angle(err[:, 2])  # Choice: heading error wrapped to (-pi, pi]
+        # [49]. Choice: rho gates the goal term only; a yielding agent still obeys the
+        # collision potential, so the agent it yields to can nudge it aside in a crowd.
+        return rho[:, None] * (-self._gain * err + q_ref_dot) + repulse
+
+    @property
+    def _gain(self) -> np.ndarray:
+        """(c1 k1, c1 k1, c2 k2): the goal term's rates [49]."""
+        p = self.params
+        return np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
+
+    def _obstacle_terms(self, q, obstacles, rows, grad, clearance, obstacle_gap, tau=None, H=0.0):
+        """The obstacle potential [32] of the agents ``rows`` (a mask; None: all), added in
+        place to grad, clearance and obstacle_gap; returns the close obstacles (agent, kind,
+        index) for Algorithm 1 and each agent's obstacle time: the longest sub-step its
+        moving obstacles allow, unseen ones included. ``tau`` (n,): each agent sees the moving
+        obstacles where they are that long after ``obstacles`` (at most H)."""
+        p, ag = self.params, self.agents
+        r = ag.half_diagonal_m
+        v_max = float(obstacles.speeds_mps.max(initial=0.0))
+        drift = v_max * H if tau is not None else 0.0
+        obstacle_time = np.full(ag.n, np.inf)
+        if v_max > 0:
+            obstacle_time[:] = p.guard_fraction * (ag.sensing_range_m - r) / (2 * v_max)
         close_obstacles: list[tuple[int, str, int]] = []
         for kind, arr in ((RECT, obstacles.rects), (CIRCLE, obstacles.circles)):
             if not len(arr):
@@ -276,8 +290,7 @@ class FormationController:
             )
             close = od.dist < p.mu_obstacle_m
             close_obstacles += [(a, kind, b) for a, b in zip(ai[close], ok[close])]
-
-        return close_obstacles
+        return close_obstacles, obstacle_time
 
     # ----- the integrator -------------------------------------------------------------------
     def step(self, t: float, q: np.ndarray, dt: float, obstacles: Obstacles, first=None):
@@ -418,10 +431,10 @@ class FormationController:
         """Move the agents ``rows`` over their sub-steps h (n,) in place (at their clocks t);
         no point of agent i moves farther than bound_i. Returns how far each agent's points
         moved at most (its guard's s_i; 0 outside rows)."""
-        p, ag, car = self.params, self.agents, self._car
+        ag, car = self.agents, self._car
         r = ag.half_diagonal_m
         h = np.where(rows, h, 0.0)
-        gain = np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
+        gain = self._gain
         # the goal term, exact for a reference moving linearly over the sub-step
         # (escape points stand still), plus Euler repulsion; zero where rho = 0
         err = q - cmd.q_ref
@@ -464,7 +477,7 @@ class FormationController:
         second); Algorithm 1's rho and escape points as the macro step left them. The
         clearance g_i^k counts the agent's own cluster and the obstacles only (the rest is
         in the budget of :meth:`_advance`)."""
-        p, ag = self.params, self.agents
+        ag = self.agents
         n = ag.n
         r = ag.half_diagonal_m
         grad = np.zeros((n, 3))
@@ -472,22 +485,14 @@ class FormationController:
         i, j, sees_ij, sees_ji = self.agent_pairs(q)
         mine = rows[i] | rows[j]
         i, j, sees_ij, sees_ji = i[mine], j[mine], sees_ij[mine], sees_ji[mine]
-        if i.size:
-            pd = agent_pairs_distance(q, ag.length_m, ag.width_m, i, j, self._numba)
-            dbeta = _repulsion_slope(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
-            accumulate_pairs(
-                i, j, sees_ij, sees_ji, pd.dist, dbeta, pd.grad_i, pd.grad_j, grad,
-                np.full(n, np.inf), np.full(n, np.inf), self._numba,
-            )  # fmt: skip
-            same = label[i] == label[j]
-            np.minimum.at(clearance, i[same], pd.dist[same])
-            np.minimum.at(clearance, j[same], pd.dist[same])
-        v_max = float(obstacles.speeds_mps.max(initial=0.0))
-        obstacle_time = np.full(n, np.inf)
-        if v_max > 0:
-            obstacle_time[:] = p.guard_fraction * (ag.sensing_range_m - r) / (2 * v_max)
-        self._obstacle_terms(
-            q, obstacles, rows, grad, clearance, np.full(n, np.inf), obstacle_time, tau, v_max * H
+        # the pairs' share of the clearance is the own cluster's, both ways (not what each sees)
+        unused = np.full(n, np.inf)
+        dist = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, unused, unused.copy())
+        same = label[i] == label[j]
+        np.minimum.at(clearance, i[same], dist[same])
+        np.minimum.at(clearance, j[same], dist[same])
+        _, obstacle_time = self._obstacle_terms(
+            q, obstacles, rows, grad, clearance, np.full(n, np.inf), tau, H
         )
         q_ref = macro.q_ref.copy()
         q_ref_dot = macro.q_ref_dot.copy()
@@ -495,10 +500,7 @@ class FormationController:
         q_ref[track] += tau[track, None] * ref_rate[track]
         q_ref_dot[track] = ref_rate[track]
         repulse = self._repulse(grad)
-        err = q - q_ref
-        err[:, 2] = wrap_angle(err[:, 2])
-        gain = np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
-        u = macro.rho[:, None] * (-gain * err + q_ref_dot) + repulse
+        u = self._law(q, q_ref, q_ref_dot, macro.rho, repulse)
         return dataclasses.replace(
             macro,
             q_ref=q_ref,
