@@ -53,18 +53,13 @@ def config_file() -> Path:
 def start_busy(conn, warmup_s: float, binary: str):
     """Start the demo unchanged, let its traffic build up, add the four cars and step until
     they have departed; returns the route's edges."""
+    from rect_platoon.sumo_bridge import longest_route
+
     conn.start([binary, "-c", str(config_file()), "--no-step-log", "--no-warnings"])
     dt = conn.simulation.getDeltaT()
     for _ in range(round(warmup_s / dt)):
         conn.simulationStep()
-    best = None
-    for edge in conn.edge.getIDList():  # the longest car route from the start edge
-        if edge.startswith(":"):
-            continue
-        r = conn.simulation.findRoute(START_EDGE, edge, vType="veh_car")
-        if r.edges and (best is None or r.length > best.length):
-            best = r
-    edges = list(best.edges)
+    edges = longest_route(conn, START_EDGE, "veh_car")
     conn.route.add("platoon", edges)
     for k in range(N_CARS):
         conn.vehicle.add(

@@ -22,6 +22,7 @@ from rect_platoon.sumo_bridge import (
     Platoon,
     SumoError,
     front_to_centre,
+    longest_route,
     path_formation_for,
     sumo_binary,
 )
@@ -166,14 +167,7 @@ def test_plugin_on_a_sumo_example_network_with_its_own_routes(tmp_path):
     platoon = None
     try:
         start_edge = "7.40"
-        best = None
-        for edge in conn.edge.getIDList():  # the longest car route from the start edge
-            if edge.startswith(":"):
-                continue
-            r = conn.simulation.findRoute(start_edge, edge, vType="veh_car")
-            if r.edges and (best is None or r.length > best.length):
-                best = r
-        edges = list(best.edges)
+        edges = longest_route(conn, start_edge, "veh_car")
         conn.route.add("platoon", edges)
         for k in range(3):
             conn.vehicle.add(

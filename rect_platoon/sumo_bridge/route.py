@@ -92,6 +92,21 @@ def path_formation_for(conn, shape, edges, speed_mps, lane_index=0, leader_xy=No
     )
 
 
+def longest_route(conn, from_edge: str, vtype: str) -> list[str]:
+    """The edges of the longest route SUMO finds (``simulation.findRoute``) from ``from_edge``
+    to any other normal edge for vehicles of ``vtype``."""
+    best = None
+    for edge in conn.edge.getIDList():
+        if edge.startswith(":"):
+            continue
+        r = conn.simulation.findRoute(from_edge, edge, vType=vtype)
+        if r.edges and (best is None or r.length > best.length):
+            best = r
+    if best is None:
+        raise SumoError(f"no route for {vtype!r} from edge {from_edge!r}")
+    return list(best.edges)
+
+
 def net_file(conn) -> str | None:
     """The network file SUMO loaded (its ``net-file`` option), an absolute path; None when
     SUMO does not say."""
