@@ -63,8 +63,14 @@ def _check_safe(out, summary, n):
     ]
     assert real == [], summary["sumo_collisions"]
     assert summary["vehicles_lost"] == []
-    assert len(summary["controlled_at_end"]) == n
+    # every car is controlled to the end, or handed back to SUMO at the end of its route
+    assert len(summary["controlled_at_end"]) + len(summary.get("handed_back", [])) == n
     return aa, ao
+
+
+def _last_rows(traj):
+    """Each car's last record: at the end of the run, or where it was handed back to SUMO."""
+    return traj.sort_values("time_s").groupby("agent_id").last()
 
 
 @pytest.mark.slow
@@ -114,9 +120,9 @@ def test_street_platoon_passes_parked_cars_and_pedestrians(step, seed, tmp_path)
     traj, obs = _trajectories(tmp_path)
     seen = summary["obstacles_seen"]
     assert seen["parked"] == 5 and seen["pedestrian"] >= 4
-    # back in formation (0.5 m) by the end
-    assert summary["final_max_position_error_m"] <= 0.5
-    end = traj[traj.time_s == traj.time_s.max()]
+    # back in formation (0.5 m) by the end (or where each was handed back to SUMO)
+    end = _last_rows(traj)
+    assert np.hypot(end.x_m - end.form_x_m, end.y_m - end.form_y_m).max() <= 0.5
     parked = obs[obs.source == "parked"]
     # the parked cars as the bridge gathered them: where SUMO parks them (front bumpers at the
     # ends of their 10 m roadside lots, x = 70, 90, 120, 160, 180; centre line 2.6 m right of

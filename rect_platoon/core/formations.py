@@ -164,6 +164,45 @@ class Subset:
         return q[idx], qd[idx]
 
 
+def path_curvature(points) -> np.ndarray:
+    """Discrete curvature at a polyline's inner vertices (its turn over the mean length of the
+    two segments that meet there), in 1/m."""
+    p = np.asarray(points, dtype=float)
+    d = np.diff(p, axis=0)
+    seg = np.hypot(d[:, 0], d[:, 1])
+    turn = np.abs(np.diff(np.unwrap(np.arctan2(d[:, 1], d[:, 0]))))
+    return turn / np.maximum(0.5 * (seg[:-1] + seg[1:]), 1e-12)
+
+
+def smooth_path(points, max_curvature_1pm: float, step_m: float = 0.5, max_rounds=20000):
+    """The polyline resampled every ``step_m`` and smoothed until its curvature is at most
+    ``max_curvature_1pm`` (a car's tightest turn) everywhere.
+
+    Choice: local Laplacian smoothing. Each round moves every vertex whose curvature is over the
+    limit half-way to the midpoint of its neighbours; the ends stay. A kink becomes a curve of the
+    allowed radius that cuts the corner (a lane shift of 3.3 m over 3 m of road becomes an S of
+    about 9 m); where the path already turns within the limit it is left as it is (resampled).
+    Returns the (m, 2) smoothed polyline.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    seg = np.hypot(*np.diff(p, axis=0).T)
+    p = p[np.concatenate([[True], seg > 1e-9])]
+    if len(p) < 3 or not np.isfinite(max_curvature_1pm):
+        return p
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+    m = max(2, int(np.ceil(arc[-1] / step_m)) + 1)
+    s = np.linspace(0.0, arc[-1], m)
+    p = np.column_stack([np.interp(s, arc, p[:, 0]), np.interp(s, arc, p[:, 1])])
+    limit = 0.98 * max_curvature_1pm  # a margin for the resampling of the result
+    for _ in range(max_rounds):
+        over = path_curvature(p) > limit
+        if not over.any():
+            break
+        mid = 0.5 * (p[:-2] + p[2:])
+        p[1:-1][over] += 0.5 * (mid[over] - p[1:-1][over])
+    return p
+
+
 class PathFormation:
     """A translating shape carried along a path (a road) instead of a straight line.
 
@@ -189,6 +228,7 @@ class PathFormation:
         start_m: float = 0.0,
         links=(),
         blend_m: float = 2.0,
+        lanes=(),
     ):
         if shape.kind not in TRANSLATING:
             raise ValueError(f"kind: a path carries a translating shape, got {shape.kind!r}")
@@ -202,6 +242,8 @@ class PathFormation:
         d = np.diff(p, axis=0)
         self.n = shape.n
         self.links = tuple(links)  # (arc_m, label): where the path crosses a junction
+        # (arc_m where it starts, label, speed limit m/s): the lanes the path runs on, in order
+        self.lanes = tuple(lanes)
         self.offsets = shape._offsets.copy()
         self.speed_mps = float(speed_mps)
         self.start_m = float(start_m)
@@ -222,25 +264,42 @@ class PathFormation:
         if not len(inner):
             ks, kh = np.array([0.0]), self.seg_heading[:1]
         self.knot_s, self.knot_h = ks, kh
-        # the origin stops when the foremost reference reaches the end
-        self.stop_m = max(self.start_m, self.length_m - float(self.offsets[:, 0].max()))
-        self._t_k, self._s_k, self._v_k = 0.0, self.start_m, self.speed_mps
+        # each slot's reference has its own arc length and speed (a road reference splits
+        # and re-forms: :class:`rect_platoon.sumo_bridge.route.YieldingReference`); together
+        # they stop when the foremost reaches the end, each its offset short of it
+        x = self.offsets[:, 0]
+        self.stop_m = max(self.start_m, self.length_m - float(x.max()))
+        self.slot_stop_m = self.stop_m + x
+        self._t_k = 0.0
+        self._s_k = self.start_m + x
+        self._v_k = np.full(self.n, self.speed_mps)
+
+    def arcs_m(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(n,) arc lengths of the slots' references at time t, and their rates."""
+        s = self._s_k + self._v_k * (t - self._t_k)
+        end = s >= self.slot_stop_m
+        return np.where(end, self.slot_stop_m, s), np.where(end, 0.0, self._v_k)
 
     def origin_m(self, t: float) -> tuple[float, float]:
-        """Arc length of the shape's origin at time t, and its rate."""
-        s = self._s_k + self._v_k * (t - self._t_k)
-        if s >= self.stop_m:
-            return self.stop_m, 0.0
-        return s, self._v_k
+        """Arc length of the shape's origin at time t (where the foremost slot's offset puts
+        it), and its rate."""
+        s, v = self.arcs_m(t)
+        k = int(np.argmax(self.offsets[:, 0]))
+        return float(s[k] - self.offsets[k, 0]), float(v[k])
 
     def set_speed(self, t: float, speed_mps: float) -> None:
-        """From time t on, the origin moves at ``speed_mps`` (a co-simulation slows the
-        reference for what stands on the road ahead; see :meth:`clear_distance_m`)."""
-        if not speed_mps >= 0:
-            raise ValueError(f"speed_mps: expected a non-negative speed, got {speed_mps}")
-        self._s_k, _ = self.origin_m(t)
+        """From time t on, every slot's reference moves at ``speed_mps`` (a co-simulation
+        slows the reference for what stands on the road ahead; see :meth:`clear_distance_m`)."""
+        self.set_speeds(t, np.full(self.n, speed_mps, dtype=float))
+
+    def set_speeds(self, t: float, speeds_mps) -> None:
+        """From time t on, slot i's reference moves at ``speeds_mps[i]`` along the path."""
+        v = np.broadcast_to(np.asarray(speeds_mps, dtype=float), (self.n,))
+        if not np.all(v >= 0):  # nan fails too
+            raise ValueError(f"speed_mps: expected non-negative speeds, got {v}")
+        self._s_k, _ = self.arcs_m(t)
         self._t_k = t
-        self._v_k = float(speed_mps)
+        self._v_k = v.copy()
 
     def clear_distance_m(
         self, t, rects, circles, half_width_m, lookahead_m, stops_m=(), step_m=0.5
@@ -254,9 +313,31 @@ class PathFormation:
         them stops at. Returns (n,) distances (``lookahead_m`` where nothing blocks), sampled
         every ``step_m``.
         """
-        s0, _ = self.origin_m(t)
+        free, _ = self.first_blockers(t, rects, circles, half_width_m, lookahead_m, step_m=step_m)
+        s_slot, _ = self.arcs_m(t)
+        for a in stops_m:
+            before = s_slot <= a
+            free = np.where(before, np.minimum(free, a - s_slot), free)
+        return free
+
+    def first_blockers(
+        self,
+        t,
+        rects,
+        circles,
+        half_width_m,
+        lookahead_m,
+        rect_velocity=None,
+        circle_velocity=None,
+        step_m=0.5,
+    ):
+        """The first thing in each slot's lane (see :meth:`clear_distance_m`): (n,) distances
+        along the path to it (``lookahead_m`` where nothing blocks) and its velocity's
+        component along the path there (0 where nothing blocks, or its velocity is not
+        given)."""
+        s_slot, _ = self.arcs_m(t)
         ahead = np.arange(step_m, lookahead_m + step_m / 2, step_m)
-        s = s0 + self.offsets[:, 0][:, None] + ahead[None, :]  # (n, m)
+        s = s_slot[:, None] + ahead[None, :]  # (n, m)
         y = self.offsets[:, 1][:, None]
         c, _ = self.centre_at(s)
         h, _ = self.heading_at(s)
@@ -266,21 +347,30 @@ class PathFormation:
         # (queued behind the platoon, waiting in the junction it turns through) does not
         ref, _ = self.reference(t)
         fwd = np.stack([np.cos(ref[:, 2]), np.sin(ref[:, 2])], axis=-1)
-        blocked = np.zeros(s.shape, dtype=bool)
-        for x, yy, hh, L, W in np.asarray(rects, dtype=float).reshape(-1, 5):
-            ahead_of = ((np.array([x, yy]) - ref[:, :2]) * fwd).sum(axis=1) > 0
-            near = point_rect(px, py, x, yy, hh, L, W).dist < half_width_m
-            blocked |= near & ahead_of[:, None]
-        for x, yy, r in np.asarray(circles, dtype=float).reshape(-1, 3):
-            ahead_of = ((np.array([x, yy]) - ref[:, :2]) * fwd).sum(axis=1) > 0
-            blocked |= (np.hypot(px - x, py - yy) - r < half_width_m) & ahead_of[:, None]
-        first = np.where(blocked.any(axis=1), np.argmax(blocked, axis=1), len(ahead))
+        rects = np.asarray(rects, dtype=float).reshape(-1, 5)
+        circles = np.asarray(circles, dtype=float).reshape(-1, 3)
+        vel = [
+            np.zeros((len(rects), 2)) if rect_velocity is None else np.asarray(rect_velocity),
+            np.zeros((len(circles), 2)) if circle_velocity is None else np.asarray(circle_velocity),
+        ]
+        first = np.full(len(s_slot), len(ahead))
+        speed = np.zeros(len(s_slot))
+        rows = [(r, point_rect(px, py, *r).dist) for r in rects]
+        rows += [(cc, np.hypot(px - cc[0], py - cc[1]) - cc[2]) for cc in circles]
+        for (row, dist), v in zip(rows, [*vel[0], *vel[1]]):
+            ahead_of = ((row[:2] - ref[:, :2]) * fwd).sum(axis=1) > 0
+            blocked = (dist < half_width_m) & ahead_of[:, None]
+            k = np.where(blocked.any(axis=1), np.argmax(blocked, axis=1), len(ahead))
+            closer = k < first
+            if closer.any():
+                kk = np.minimum(k, len(ahead) - 1)
+                along = v[0] * np.cos(h[np.arange(len(kk)), kk]) + v[1] * np.sin(
+                    h[np.arange(len(kk)), kk]
+                )
+                speed = np.where(closer, along, speed)
+                first = np.where(closer, k, first)
         free = np.where(first < len(ahead), first * step_m, lookahead_m)
-        s_slot = s0 + self.offsets[:, 0]
-        for a in stops_m:
-            before = s_slot <= a
-            free = np.where(before, np.minimum(free, a - s_slot), free)
-        return free
+        return free, np.where(first < len(ahead), speed, 0.0)
 
     def heading_at(self, s):
         """The continuous path heading at arc lengths s, and its derivative d heading / ds."""
@@ -304,13 +394,12 @@ class PathFormation:
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """q_if(t) and qdot_if(t), each of shape (n, 3)."""
-        s0, sdot = self.origin_m(t)
-        s = s0 + self.offsets[:, 0]
+        s, sdot = self.arcs_m(t)
         y = self.offsets[:, 1]
         c, dc = self.centre_at(s)
         h, dh = self.heading_at(s)
         normal = np.stack([-np.sin(h), np.cos(h)], axis=-1)
         dnormal = np.stack([-np.cos(h), -np.sin(h)], axis=-1) * dh[:, None]
         q = np.column_stack([c + y[:, None] * normal, h + self.offsets[:, 2]])
-        qd = np.column_stack([(dc + y[:, None] * dnormal) * sdot, dh * sdot])
+        qd = np.column_stack([(dc + y[:, None] * dnormal) * sdot[:, None], dh * sdot])
         return q, qd

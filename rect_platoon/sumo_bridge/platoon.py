@@ -16,16 +16,20 @@ import numpy as np
 
 from ..core.controller import FormationController, warm_up
 from ..core.formations import Subset
+from ..core.geometry import rect_rect_distance
 from ..core.model import Agents, ControlParams, Obstacles
 from ..metrics import FormationClock, formation_errors
 from ..outcome import COMPLETED, FAILED, finish, one_line, status_of
 from ..recording import Recorder, write_summary
 from .api import VAR_ANGLE, VAR_POSITION, StepListener, SumoError, is_libsumo, sumo_exceptions
-from .conventions import front_to_centre, read_sizes, write_poses
+from .conventions import front_to_centre, read_poses, read_sizes, write_poses
 from .obstacles import Surroundings
-from .route import YieldingReference, net_file
+from .route import DEFAULT_WHEELBASE_M, YieldingReference, net_file
 
 OWNER_PARAMETER = "rect_platoon.platoon"  # a controlled vehicle's SUMO parameter: its platoon
+# a SUMO collision between rectangles farther apart than this is an artefact of its lane model
+LANE_ONLY_GAP_M = 0.05
+
 
 # ----- the plug-in --------------------------------------------------------------------------------
 @dataclass
@@ -92,7 +96,16 @@ class Platoon(StepListener):
         ``lane_margin_m`` of the lane's line), and it speeds up at most at the vehicles' vType
         accel. So a platoon queues behind slower traffic and waits for crossing pedestrians
         instead of going round them through the oncoming lane, and Algorithm 1 is left with
-        what does stand in the way.
+        what does stand in the way. The full rules (per car: junctions entered only when they
+        can be left, each car its own signal, split and re-form, the end of the route) are
+        :class:`~rect_platoon.sumo_bridge.route.YieldingReference`'s. At the end of the
+        route each car, once standing, is handed back to SUMO (its route set to the rest of
+        the formation's, its speed and lane-change modes restored) to arrive.
+    car_like : drive the vehicles as cars (the bicycle model of
+        :mod:`rect_platoon.core.vehicle`: no slip, curvature within tan(35 deg) / wheelbase,
+        the vType's accel and decel, no reversing). The wheelbase is the vType's parameter
+        ``wheelbase`` if it has one, else 2.7 m (at most 0.9 of the length). Default: on
+        roads (``yield_on_road``), yes; off road, the paper's holonomic agents.
     log : called with each :class:`Event` (default: nothing).
     name : this platoon's name (default: one unique in this process). Several platoons may
         run in one simulation, each its own ``Platoon`` (its own formation object and
@@ -128,6 +141,7 @@ class Platoon(StepListener):
         gather: str = "context",
         summary_file: bool = True,
         name: str | None = None,
+        car_like: bool | None = None,
     ):
         if sum(x is not None for x in (vehicles, prefix, vtype)) != 1:
             raise ValueError("vehicles, prefix, vtype: expected exactly one of them")
@@ -166,7 +180,14 @@ class Platoon(StepListener):
         self._subscribe = read == "subscriptions" or (read == "auto" and not is_libsumo(conn))
         self.yield_on_road = yield_on_road and hasattr(formation, "set_speed")
         self.road = YieldingReference(formation, headway_s, standstill_gap_m, lane_margin_m)
+        self.car_like = self.yield_on_road if car_like is None else bool(car_like)
         self._accel: dict[str, float] = {}
+        self._decel: dict[str, float] = {}
+        self._speed_at_pick_up: dict[str, float] = {}
+        self._wheelbase: dict[str, float] = {}
+        self.handed_back: list[str] = []
+        self._slot_of: dict[str, int] = {}
+        self._read_q: tuple[list[str], np.ndarray] = ([], np.zeros((0, 3)))
 
         self.ids: list[str] = []  # controlled now, in slot order
         self._controlled: set[str] = set()
@@ -188,6 +209,7 @@ class Platoon(StepListener):
         self.min_agent_gap_m = np.inf
         self.min_obstacle_gap_m = np.inf
         self.sumo_collisions: dict[tuple[str, str], dict] = {}
+        self.sumo_lane_only_collisions: dict[tuple[str, str], dict] = {}
         self.obstacles_seen: dict[tuple[str, str], str] = {}
         self.last_command = None
         self.net_file = net_file(conn)  # for the summary: plots draw the network
@@ -255,6 +277,15 @@ class Platoon(StepListener):
         if not self.ids:
             self.steps += 1
             return
+        if self.yield_on_road:
+            read = (list(self.ids), q)
+            self._hand_back(t, q, dt)
+            self._read_q = read
+            if len(self.ids) < len(read[0]):
+                q = q[[read[0].index(v) for v in self.ids]]
+            if not self.ids:
+                self.steps += 1
+                return
         obstacles = self._gather(present, q, t)
         if self.yield_on_road:
             self._regulate_reference(t, dt, obstacles)
@@ -268,16 +299,39 @@ class Platoon(StepListener):
             self._drop(vid, t, "removed from the simulation")
 
     def _collect_collisions(self, now):
+        """SUMO's collisions this step, each (collider, victim) pair once. SUMO checks on its
+        own lane model: a car placed with moveToXY is mapped onto a lane, and two cars mapped
+        onto one (internal) lane "collide" once their extents along it overlap, however far
+        apart they are across it (SUMO_NOTES). A collision between two vehicles whose
+        rectangles (SUMO's own poses now) are more than :data:`LANE_ONLY_GAP_M` apart is kept
+        apart, in ``sumo_lane_only_collisions`` with that gap; the others are collisions."""
         for c in self.conn.simulation.getCollisions():
             key = (c.collider, c.victim)
-            if key not in self.sumo_collisions:
-                self.sumo_collisions[key] = {
-                    "time_s": now,
-                    "collider": c.collider,
-                    "victim": c.victim,
-                    "type": c.type,
-                    "lane": c.lane,
-                }
+            if key in self.sumo_collisions or key in self.sumo_lane_only_collisions:
+                continue
+            row = {
+                "time_s": now,
+                "collider": c.collider,
+                "victim": c.victim,
+                "type": c.type,
+                "lane": c.lane,
+            }
+            gap = self._rectangle_gap(c.collider, c.victim)
+            if gap is not None and gap > LANE_ONLY_GAP_M:
+                self.sumo_lane_only_collisions[key] = {**row, "gap_m": gap}
+            else:
+                self.sumo_collisions[key] = row
+
+    def _rectangle_gap(self, a, b) -> float | None:
+        """The distance between two vehicles' rectangles as SUMO has them now (None when one
+        is not a vehicle SUMO still has)."""
+        try:
+            q = read_poses(self.conn, [a, b])
+            length, width = read_sizes(self.conn, [a, b])
+        except self.errors:
+            return None
+        d = rect_rect_distance(*q[0], length[0], width[0], *q[1], length[1], width[1])
+        return float(d.dist)
 
     def _wanted(self, vid) -> bool:
         if vid in self.dropped or vid in self._controlled or vid in self._not_wanted:
@@ -327,6 +381,9 @@ class Platoon(StepListener):
                 conn.vehicle.subscribe(vid, (VAR_POSITION, VAR_ANGLE))
             self._limits[vid] = float(conn.vehicle.getMaxSpeed(vid))
             self._accel[vid] = float(conn.vehicle.getAccel(vid))
+            self._decel[vid] = float(conn.vehicle.getDecel(vid))
+            self._speed_at_pick_up[vid] = max(float(conn.vehicle.getSpeed(vid)), 0.0)
+            self._wheelbase[vid] = self._wheelbase_of(vid)
             self.ids.append(vid)
             self.slots.append(slot)
             self._event(t, vid, f"picked up (slot {slot})")
@@ -351,6 +408,15 @@ class Platoon(StepListener):
             if ps["max_speed_mps"] is None
             else ps["max_speed_mps"][slots]
         )
+        car = {}
+        if self.car_like:
+            car = dict(
+                model="bicycle",
+                wheelbase_m=np.minimum([self._wheelbase[v] for v in self.ids], 0.9 * length),
+                max_accel_mps2=[self._accel[v] for v in self.ids],
+                max_decel_mps2=[self._decel[v] for v in self.ids],
+                reverse=False,
+            )
         agents = Agents(
             length,
             width,
@@ -358,6 +424,7 @@ class Platoon(StepListener):
             sensing_range_m=ps["sensing_range_m"][slots],
             max_speed_mps=speed,
             max_turn_rate_radps=ps["max_turn_rate_radps"][slots],
+            **car,
         )
         formation = Subset(self.formation, tuple(int(s) for s in slots))
         old_of_new = [old_ids.index(v) if v in old_ids else -1 for v in self.ids]
@@ -366,6 +433,18 @@ class Platoon(StepListener):
         else:
             self.controller = self.controller.with_agents(agents, formation, old_of_new)
         self.length_m, self.width_m = length, width
+
+    def _wheelbase_of(self, vid) -> float:
+        """The vType's ``wheelbase`` parameter, else :data:`DEFAULT_WHEELBASE_M`."""
+        vtype = self.conn.vehicle.getTypeID(vid)
+        text = self.conn.vehicletype.getParameter(vtype, "wheelbase")
+        try:
+            value = float(text)
+        except ValueError:
+            return DEFAULT_WHEELBASE_M
+        if not (np.isfinite(value) and value > 0):
+            raise SumoError(f"vType {vtype!r}: wheelbase: expected a positive length, got {text!r}")
+        return value
 
     def _read_controlled(self, present, t) -> np.ndarray:
         """Centre poses of the controlled vehicles; drops the ones SUMO no longer has."""
@@ -438,23 +517,78 @@ class Platoon(StepListener):
         """Everything an agent may sense (see :class:`.obstacles.Surroundings`), noted in
         ``obstacles_seen``."""
         reach = self.controller.agents.sensing_range_m
+        if self.yield_on_road:  # the road rules look farther ahead than the agents sense
+            look = self.road.lookahead_m(float(self.length_m.max()), self._least("_decel"))
+            reach = np.maximum(reach, look + self.length_m)
         obstacles = self.surroundings.gather(present - self._controlled, q, reach, t)
         for key in obstacles.rect_keys + obstacles.circle_keys:
             self.obstacles_seen.setdefault(key, key[0])
         return obstacles
 
+    def _least(self, name) -> float:
+        return min(getattr(self, name)[v] for v in self.ids)
+
     def _regulate_reference(self, t, dt, obstacles: Obstacles) -> None:
-        """The road-following reference slows for what is in its lanes (see yield_on_road)."""
-        self.road.regulate(
+        """The road-following reference keeps the road rules (see yield_on_road)."""
+        events = self.road.regulate(
             self.conn,
             t,
             dt,
             obstacles,
             self.slots,
-            float(self.length_m.max()),
-            float(self.width_m.max()),
-            min(self._accel[v_id] for v_id in self.ids),
+            self.length_m,
+            self.width_m,
+            [self._accel[v] for v in self.ids],
+            [self._decel[v] for v in self.ids],
+            self.controller.agents.max_speed_mps,
+            [self._speed_at_pick_up[v] for v in self.ids],
+            self._controlled,
         )
+        for slot, what in events:
+            self._event(t, self.ids[self.slots.index(slot)], what)
+
+    def _hand_back(self, t, q, dt) -> None:
+        """At the end of the route: each car standing, with no controlled car ahead of it in
+        its column, goes back to SUMO (its route the rest of the formation's from the edge it
+        is on, SUMO's default speed and lane-change modes) to arrive. A car inside a junction
+        waits until it is on a road."""
+        f = self.formation
+        edges = [lane.rpartition("_")[0] for _, lane, _ in f.lanes if not lane.startswith(":")]
+        if not edges:
+            return
+        s, v = f.arcs_m(t)
+        before_ids, before_q = self._read_q  # the poses read a step ago
+        handed_slots = [self._slot_of[h] for h in self.handed_back]
+        done = []
+        for k, vid in enumerate(self.ids):
+            slot = self.slots[k]
+            x, y = f.offsets[slot, :2]
+            in_column = lambda other: (  # noqa: E731
+                f.offsets[other, 0] > x and abs(f.offsets[other, 1] - y) < self.width_m[k]
+            )
+            if any(in_column(other) for other in self.slots):
+                continue  # a controlled car ahead of it: it goes first
+            at_end = f.length_m - (s[slot] + self.length_m[k] / 2) < 1.5
+            if not (at_end or any(in_column(h) for h in handed_slots)) or v[slot] > 0.05:
+                continue
+            if vid not in before_ids:
+                continue
+            if np.hypot(*(q[k, :2] - before_q[before_ids.index(vid), :2])) > 0.3 * dt:
+                continue  # still moving
+            road = self.conn.vehicle.getRoadID(vid)
+            if road not in edges:
+                continue  # in a junction (or off the road): not yet
+            conn = self.conn
+            conn.vehicle.setRoute(vid, edges[edges.index(road) :])
+            conn.vehicle.setSpeedMode(vid, 31)
+            conn.vehicle.setLaneChangeMode(vid, 1621)
+            if self._subscribe:
+                conn.vehicle.unsubscribe(vid)
+            done.append(vid)
+        for vid in done:
+            self._slot_of[vid] = self.slots[self.ids.index(vid)]
+            self.handed_back.append(vid)
+            self._drop(vid, t, "handed back to SUMO at the end of the route")
 
     @property
     def reference_speed_mps(self) -> float:
@@ -529,10 +663,18 @@ class Platoon(StepListener):
             "min_obstacle_gap_m": _finite(self.min_obstacle_gap_m),
             "sumo_collision_count": len(self.sumo_collisions),
             "sumo_collisions": list(self.sumo_collisions.values()),
+            "sumo_lane_only_collisions": list(self.sumo_lane_only_collisions.values()),
             "events": [str(e) for e in self.events],
-            "vehicles_lost": sorted(self.dropped),
+            "vehicles_lost": sorted(self.dropped - set(self.handed_back)),
             "obstacles_seen": _count(self.obstacles_seen.values()),
             "reference_held_s": self.reference_held_s,
+            # the road rules (YieldingReference): splits and re-joins of the column, harder
+            # braking than a vType's decel that a safe speed forced on a reference, and the
+            # cars handed back to SUMO at the end of the route
+            "splits": self.road.splits,
+            "rejoins": self.road.rejoins,
+            "reference_forced_brakings": self.road.forced_brakings,
+            "handed_back": list(self.handed_back),
         }
         if self.last_command is not None and self.ids:
             pos, head = formation_errors(self.last_q, self.last_command.q_formation)

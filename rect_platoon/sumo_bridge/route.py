@@ -4,18 +4,59 @@ traffic rules that reference keeps (it slows for what is in its lanes and stops 
 
 from __future__ import annotations
 
+import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import shapely
 
-from ..core.formations import PathFormation
+from ..core.formations import PathFormation, smooth_path
 from ..core.model import Obstacles
 from .api import SumoError, sumo_exceptions
 
-STOP_STATES = (
-    "ryu"  # SUMO link states a road-following reference stops for: red, yellow, red-yellow
-)
+STOP_STATES = "ryu"  # SUMO link states a road reference stops for: red, yellow, red-yellow
+# minor links (green without priority, unregulated minor, off-blinking, stop sign, all-way
+# stop): a road reference enters only when SUMO would open the link (no foe coming)
+YIELD_STATES = "gmos="
+
+
+# a car's tightest turn where the vType does not say: 35 degrees of steering, 2.7 m wheelbase
+DEFAULT_WHEELBASE_M = 2.7
+DEFAULT_MAX_STEER_RAD = float(np.radians(35.0))
+DEFAULT_MAX_CURVATURE_1PM = float(np.tan(DEFAULT_MAX_STEER_RAD) / DEFAULT_WHEELBASE_M)
+# Choice: a road reference turns at most this share of a car's tightest turn, so that a car
+# tracking it with some lag still has steering to spare (measured: at the full limit the
+# inner car of two abreast through a right turn ran wide into the outer one's lane)
+PATH_CURVATURE_SHARE = 0.8
+PLAN_DECEL_SHARE = 0.8
+# Choice: a car waiting at a junction stops with its front this far before the stop line, so
+# that SUMO maps it onto its approach lane, not into the junction (measured: at 0.5 m a car
+# that lagged its reference was mapped onto the internal lane, SUMO's own cars then waited
+# for it inside the junction and it for them)
+STOP_LINE_MARGIN_M = 1.5  # Choice: a road reference brakes at this share of the vType's decel
+
+
+@dataclass(frozen=True)
+class Link:
+    """A junction link (connection) the route takes, and where it lies along the route."""
+
+    from_lane: str
+    to_lane: str
+    vias: tuple[str, ...]  # the internal lanes through the junction, in order
+    stop_m: float  # arc length of the stop line (the from-lane's end)
+    exit_m: float  # arc length where the route leaves the junction (the to-lane's start)
+    # the same junction crossed from the other lanes of the edge: (offset to the left, m; Link)
+    beside: tuple = ()
+
+    def for_offset(self, left_m: float) -> "Link":
+        """The link of the lane nearest ``left_m`` to the left of this one (this one's
+        offset is 0): a slot beside the route's line obeys its own lane's link."""
+        best, d = self, abs(left_m)
+        for y, other in self.beside:
+            if abs(left_m - y) < d:
+                best, d = other, abs(left_m - y)
+        return best
 
 
 def route_path(conn, edges, lane_index: int = 0) -> np.ndarray:
@@ -29,10 +70,11 @@ def route_path(conn, edges, lane_index: int = 0) -> np.ndarray:
 
 
 def _route_geometry(conn, edges, lane_index: int = 0):
-    """The route's polyline, and its junction links: (arc_m of the stop line, from-lane ID,
-    to-lane ID) for each edge-to-edge connection it takes."""
+    """The route's polyline; its junction links as (stop line xy, exit xy, from-lane, to-lane,
+    vias); and its lanes as (first xy, lane ID) in order."""
     points: list[tuple[float, float]] = []
-    links_taken: list[tuple[float, str, str]] = []
+    links_taken: list[tuple] = []
+    lanes: list[tuple] = []
     edges = list(edges)
     if not edges:
         raise SumoError("route: expected at least one edge")
@@ -54,7 +96,9 @@ def _route_geometry(conn, edges, lane_index: int = 0):
                     if any(x[0].startswith(f"{nxt}_") for x in conn.lane.getLinks(cand)):
                         lane = cand
                         break
-        points += conn.lane.getShape(lane)
+        shape = conn.lane.getShape(lane)
+        lanes.append((shape[0], lane))
+        points += shape
         if k + 1 == len(edges):
             break
         links = [x for x in conn.lane.getLinks(lane) if x[0].startswith(f"{nxt}_")]
@@ -62,34 +106,82 @@ def _route_geometry(conn, edges, lane_index: int = 0):
             raise SumoError(f"route: edge {edge!r} does not lead to edge {nxt!r}")
         want = f"{nxt}_{lane_index}"
         link = next((x for x in links if x[0] == want), links[0])
-        links_taken.append((_arc_length(points), lane, link[0]))
+        stop_xy = points[-1]
+        vias = []
         via = link[4]
         while via:  # internal lanes, possibly several in a row
-            points += conn.lane.getShape(via)
+            vias.append(via)
+            shape = conn.lane.getShape(via)
+            lanes.append((shape[0], via))
+            points += shape
             inner = conn.lane.getLinks(via)
             via = inner[0][4] if inner else ""
+        links_taken.append(
+            (stop_xy, points[-1], lane, link[0], tuple(vias), _beside(conn, edge, lane, nxt))
+        )
         lane = link[0]
-    return np.asarray(points, dtype=float), links_taken
+    return np.asarray(points, dtype=float), links_taken, lanes
 
 
-def _arc_length(points) -> float:
-    p = np.asarray(points, dtype=float)
-    return float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) > 1 else 0.0
+def _via_chain(conn, via) -> tuple[str, ...]:
+    out = []
+    while via:
+        out.append(via)
+        inner = conn.lane.getLinks(via)
+        via = inner[0][4] if inner else ""
+    return tuple(out)
 
 
-def path_formation_for(conn, shape, edges, speed_mps, lane_index=0, leader_xy=None):
+def _beside(conn, edge, lane, nxt) -> tuple:
+    """The other lanes of ``edge`` that lead on to edge ``nxt``: (their offset to the left of
+    ``lane`` at its end, m; from-lane, to-lane, vias) of each's connection."""
+    shape = np.asarray(conn.lane.getShape(lane), dtype=float)
+    end, d = shape[-1], shape[-1] - shape[-2]
+    d = d / max(np.hypot(*d), 1e-12)
+    out = []
+    for j in range(conn.edge.getLaneNumber(edge)):
+        other = f"{edge}_{j}"
+        if other == lane:
+            continue
+        links = [x for x in conn.lane.getLinks(other) if x[0].startswith(f"{nxt}_")]
+        if not links:
+            continue
+        rel = np.asarray(conn.lane.getShape(other)[-1], dtype=float) - end
+        left = float(d[0] * rel[1] - d[1] * rel[0])
+        out.append((left, other, links[0][0], _via_chain(conn, links[0][4])))
+    return tuple(out)
+
+
+def path_formation_for(
+    conn,
+    shape,
+    edges,
+    speed_mps,
+    lane_index=0,
+    leader_xy=None,
+    max_curvature_1pm=PATH_CURVATURE_SHARE * DEFAULT_MAX_CURVATURE_1PM,
+):
     """A :class:`PathFormation` along a SUMO route, its origin where the leader is now.
 
-    Its ``links`` are the junction links the route takes, (stop line arc_m, (from-lane,
-    to-lane)): a :class:`Platoon` stops the reference at those whose signal shows red.
+    The route's centre line (:func:`route_path`) is smoothed to ``max_curvature_1pm`` (by default
+    :data:`PATH_CURVATURE_SHARE` of a car's tightest turn, 35 degrees of steering on a 2.7 m
+    wheelbase; inf leaves it as SUMO draws it), so that a car can drive it. Its ``links`` are the
+    junction links the route takes, as (stop line arc_m, :class:`Link`); its ``lanes`` are (first
+    arc_m, lane ID, speed limit m/s) of the lanes it runs on, internal lanes included: a
+    :class:`Platoon` keeps the road rules there (:class:`YieldingReference`).
     """
-    path, links = _route_geometry(conn, edges, lane_index)
-    start = 0.0
-    if leader_xy is not None:
-        start = float(shapely.LineString(path).project(shapely.Point(*leader_xy)))
-    return PathFormation(
-        shape, path, speed_mps, start_m=start, links=[(a, (f, t)) for a, f, t in links]
-    )
+    raw, links, lanes = _route_geometry(conn, edges, lane_index)
+    path = smooth_path(raw, max_curvature_1pm)
+    line = shapely.LineString(path)
+    arc = lambda xy: float(line.project(shapely.Point(*xy)))  # noqa: E731
+    start = 0.0 if leader_xy is None else arc(leader_xy)
+    taken = []
+    for stop_xy, exit_xy, f, t, vias, beside in links:
+        a, e = arc(stop_xy), arc(exit_xy)
+        others = tuple((y, Link(bf, bt, bv, a, max(a, e))) for y, bf, bt, bv in beside)
+        taken.append((a, Link(f, t, vias, a, max(a, e), others)))
+    lane_rows = [(arc(xy), lane, float(conn.lane.getMaxSpeed(lane))) for xy, lane in lanes]
+    return PathFormation(shape, path, speed_mps, start_m=start, links=taken, lanes=lane_rows)
 
 
 def longest_route(conn, from_edge: str, vtype: str) -> list[str]:
@@ -117,57 +209,345 @@ def net_file(conn) -> str | None:
     return str(Path(value).resolve()) if value else None
 
 
-def link_state(conn, link) -> str:
-    """The signal state of the junction link (from-lane, to-lane) now ("" if none)."""
-    from_lane, to_lane = link
-    for x in conn.lane.getLinks(from_lane):
-        if x[0] == to_lane:
-            return x[5]
-    return ""
+def link_info(conn, link: Link) -> tuple[str, bool]:
+    """The junction link's signal state now ("" if SUMO has none) and whether SUMO would let
+    a vehicle arriving now pass (``lane.getLinks``' isOpen: its signal, and for a minor link
+    its gap to the foes SUMO sees approaching)."""
+    for x in conn.lane.getLinks(link.from_lane):
+        if x[0] == link.to_lane and (not link.vias or x[4] == link.vias[0]):
+            return x[5], bool(x[2])
+    return "", True
+
+
+def link_state(conn, link: Link) -> str:
+    """The signal state of the junction link now ("" if none)."""
+    return link_info(conn, link)[0]
+
+
+def safe_speed(gap_m, leader_speed_mps, reaction_s, decel_mps2):
+    """The largest speed v from which a car that first drives ``reaction_s`` at v and then
+    brakes at ``decel_mps2`` stays behind a leader ``gap_m`` ahead that brakes as hard from
+    ``leader_speed_mps``: v tau + v^2 / 2b <= gap + v_l^2 / 2b (Krauss's safe speed, with
+    the leader's decel equal to one's own)."""
+    b = np.asarray(decel_mps2, dtype=float)
+    g = np.maximum(np.asarray(gap_m, dtype=float), 0.0)
+    vl = np.maximum(np.asarray(leader_speed_mps, dtype=float), 0.0)
+    tau = np.asarray(reaction_s, dtype=float)
+    return b * (-tau + np.sqrt(tau * tau + 2.0 * g / b + (vl / b) ** 2))
+
+
+def _is_crossing_lane(lane_id: str) -> bool:
+    """SUMO names a pedestrian crossing's lane ``:<junction>_c<k>_0``."""
+    return re.fullmatch(r":.+_c\d+_\d+", lane_id) is not None
 
 
 class YieldingReference:
-    """A road-following reference (a :class:`PathFormation`) driven like a car.
+    """The road rules of a road-following formation (a :class:`PathFormation` from
+    :func:`path_formation_for`): each slot's reference drives along the route as a car.
 
-    Choice (the paper's reference ignores what is ahead): each step its speed is the largest,
-    up to the formation's speed, that keeps every slot's reference ``standstill_gap_m`` plus
-    half a vehicle length behind the first obstacle in its lane within ``headway_s`` (a
-    vehicle, a pedestrian on a crossing, anything within half a vehicle width plus
-    ``lane_margin_m`` of the lane's line) and short of every junction link whose signal says
-    stop; it speeds up at most at the vehicles' accel.
+    Choice (the paper's reference ignores what is ahead; our own rules, after SUMO's drivers).
+    Every step, each controlled slot's reference speed is set (``PathFormation.set_speeds``)
+    to the largest that
+
+    * keeps its formation place: the slot ahead of it in its lane's column (or, beside the
+      foremost slot, the foremost) at its formation offset (speed of that slot plus
+      ``gap_gain_1ps`` times the offset error), within the vehicle's max speed and the lane's
+      speed limit; the foremost slot drives at the formation's speed (at most the lane's
+      limit);
+    * stays safe behind what is in its lane (:meth:`PathFormation.first_blockers`: a vehicle,
+      a pedestrian, anything within half a vehicle width plus ``lane_margin_m`` of its line):
+      Krauss's safe speed (:func:`safe_speed`) with ``headway_s`` of reaction, at the
+      vehicle's decel, ``standstill_gap_m`` behind it; behind the slot ahead (a platoon member
+      whose reference it knows) with one step of reaction instead;
+    * stops at a junction's stop line when it may not enter: its link shows red, yellow or
+      red-yellow, or it is a minor link (``g``, ``m``, ``o``, ``s``, ``=``) that SUMO would not open
+      to a vehicle arriving now (its foes coming); or the junction could not be left: the lane after
+      it has no room for the car (the back of its last vehicle, plus that vehicle's braking
+      distance, less than the car's length plus ``standstill_gap_m`` from the lane's start), a
+      vehicle stands on the link's internal lanes, or a person on a crossing the link crosses is, or
+      within the time the car needs to clear the junction will be, within half a vehicle width plus
+      1 m of the route through it. A slot that can no longer stop before the line within its decel
+      when the signal changes goes on (the yellow dilemma, as SUMO's drivers do; a waiting car stops
+      :data:`STOP_LINE_MARGIN_M` before the line); for the other
+      reasons it brakes harder, up to twice its decel. So each car obeys its own link: the slots
+      behind a changing signal wait at the line while those past it go on;
+    * stops before the end of the route (the front 1 m short of the last lane's end);
+    * is reached from the current speed within the vehicle's accel and
+      :data:`PLAN_DECEL_SHARE` of its decel (the car, which lags its reference a little,
+      then stops within its decel); harder braking only when a safe speed forces it (counted
+      in ``forced_brakings``).
+
+    A split: a slot more than ``split_gap_m`` behind its formation place behind the slot ahead
+    of it; re-joined when back within ``rejoin_gap_m``. While a slot behind it is split, a
+    slot drives at ``reform_speed_fraction`` of the formation's speed (not inside a junction),
+    so that the rest catches up. Splits and re-joins are returned as events and counted.
     """
 
-    def __init__(self, formation, headway_s=1.0, standstill_gap_m=2.0, lane_margin_m=0.5):
+    def __init__(
+        self,
+        formation,
+        headway_s=1.0,
+        standstill_gap_m=2.0,
+        lane_margin_m=0.5,
+        reform_speed_fraction=0.75,
+        gap_gain_1ps=0.5,
+        split_gap_m=10.0,
+        rejoin_gap_m=2.0,
+    ):
         self.formation = formation
         self.headway_s, self.standstill_gap_m = headway_s, standstill_gap_m
         self.lane_margin_m = lane_margin_m
-        self.speed_mps = getattr(formation, "speed_mps", 0.0)
-        self.held_s = 0.0  # time the reference ran below its speed
+        self.reform_speed_fraction = reform_speed_fraction
+        self.gap_gain_1ps = gap_gain_1ps
+        self.split_gap_m, self.rejoin_gap_m = split_gap_m, rejoin_gap_m
+        self.speed_mps = getattr(formation, "speed_mps", 0.0)  # the foremost slot's
+        self.held_s = 0.0  # time the foremost slot's reference ran below the formation's speed
+        self.splits = self.rejoins = self.forced_brakings = 0
+        self.waiting: dict[int, str] = {}  # slot -> why it waits at a stop line now
+        self._split: set[tuple[int, int]] = set()
+        self._forced: set[int] = set()
+        self._started: set[int] = set()  # slots whose reference speed was set once
+        self._crossings: dict[Link, tuple[str, ...]] = {}
+        lanes = getattr(formation, "lanes", ())
+        self._lane_start = np.array([x[0] for x in lanes] or [0.0])
+        self._lane_limit = np.array([x[2] for x in lanes] or [np.inf])
 
-    def regulate(self, conn, t, dt, obstacles: Obstacles, slots, length_m, width_m, accel_mps2):
-        """Set the reference's speed from now on; ``slots`` are the controlled slots,
-        ``length_m`` and ``width_m`` their vehicles' largest, ``accel_mps2`` their smallest
-        accel."""
-        f = self.formation
-        stop = length_m / 2 + self.standstill_gap_m
-        look = f.speed_mps * self.headway_s + stop + 1.0
-        # only a stop line some slot is short of by less than the look-ahead can change what
-        # clear_distance_m returns (it is at most the look-ahead): ask SUMO about those only
-        s0, _ = f.origin_m(t)
-        s_slot = s0 + f.offsets[:, 0]
-        first, last = float(s_slot.min()), float(s_slot.max()) + look
-        stops = [
-            arc
-            for arc, link in f.links
-            if first <= arc < last and link_state(conn, link) in STOP_STATES
-        ]
-        free = f.clear_distance_m(
-            t, obstacles.rects, obstacles.circles, width_m / 2 + self.lane_margin_m, look, stops
+    def lookahead_m(self, length_m, decel_mps2) -> float:
+        """How far ahead of a slot's reference the rules look (the stopping distance from the
+        formation's speed after the reaction time, plus the stand-still gap)."""
+        v = self.formation.speed_mps
+        return (
+            v * self.headway_s
+            + v * v / (2 * decel_mps2)
+            + length_m / 2
+            + (self.standstill_gap_m + 2.0)
         )
-        d = float(free[np.asarray(slots)].min()) - stop
-        v = min(f.speed_mps, max(0.0, d / self.headway_s))
-        v = min(v, self.speed_mps + accel_mps2 * dt)
-        f.set_speed(t, v)
-        self.speed_mps = v
-        if v < f.speed_mps - 1e-9:
+
+    def speed_limit(self, arc_m) -> np.ndarray:
+        """The speed limit of the lane the route runs on at arc lengths ``arc_m``."""
+        k = np.clip(np.searchsorted(self._lane_start, arc_m, side="right") - 1, 0, None)
+        return self._lane_limit[k]
+
+    def regulate(
+        self,
+        conn,
+        t,
+        dt,
+        obstacles: Obstacles,
+        slots,
+        length_m,
+        width_m,
+        accel_mps2,
+        decel_mps2,
+        max_speed_mps,
+        speed_now_mps=None,
+        own=frozenset(),
+    ) -> list[tuple[int, str]]:
+        """Set each slot's reference speed from time t on (see the class). ``slots`` are the
+        controlled slots; the other arguments are per controlled slot. A slot's reference
+        starts at ``speed_now_mps`` (its vehicle's speed when it was picked up; default the
+        formation's speed). ``own``: the platoon's vehicle IDs (a member driving on does not
+        take the room after a junction). Returns the splits and re-joins of this step as
+        (slot, what)."""
+        f = self.formation
+        slots = np.asarray(slots, dtype=int)
+        L, W = np.asarray(length_m, float), np.asarray(width_m, float)
+        acc = np.asarray(accel_mps2, float)
+        # the reference brakes at a share of the car's decel: the car lags it a little and
+        # must still be able to stop where it stops (measured: at the full decel a car
+        # overshot its stopped reference by 1.7 m at the end of a route)
+        dec = PLAN_DECEL_SHARE * np.asarray(decel_mps2, float)
+        vmax = np.asarray(max_speed_mps, float)
+        s_all, v_all = f.arcs_m(t)
+        s, v = s_all[slots], v_all[slots].copy()
+        if speed_now_mps is not None:
+            new = np.array([j not in self._started for j in slots.tolist()])
+            v[new] = np.asarray(speed_now_mps, float)[new]
+        self._started.update(slots.tolist())
+        x, y = f.offsets[slots, 0], f.offsets[slots, 1]
+        look = self.lookahead_m(float(L.max()), float(dec.min()))
+        free, v_block = f.first_blockers(
+            t,
+            obstacles.rects,
+            obstacles.circles,
+            float(W.max()) / 2 + self.lane_margin_m,
+            look,
+            obstacles.rect_velocity,
+            obstacles.circle_velocity,
+        )
+        free, v_block = free[slots], v_block[slots]
+        front = s + L / 2
+        limit = self.speed_limit(s)
+        # a slot y to the left of the route's line moves (1 - y kappa) times the line's arc
+        # speed: in a turn the outer slot's reference drives faster, within its own limits
+        # (accel, max speed), so across lanes it falls back in a turn and catches up after
+        _, kappa = f.heading_at(s)
+        _, kappa_next = f.heading_at(s + v * dt)
+        c_now = np.clip(1.0 - y * kappa, 0.2, None)
+        scale = np.clip(1.0 - y * kappa_next, 0.2, None)
+        inside = np.zeros(len(slots), dtype=bool)
+        for _, link in f.links:
+            inside |= (front > link.stop_m) & (s - L / 2 < link.exit_m)
+        order = np.argsort(-x, kind="stable")  # front to back
+        pred = np.full(len(slots), -1)
+        for rank, j in enumerate(order):
+            for k in order[:rank][::-1]:
+                if x[k] > x[j] and abs(y[k] - y[j]) < (W[k] + W[j]) / 2:
+                    pred[j] = k
+                    break
+        # the slot whose reference each keeps its place to: the one ahead in its column, else
+        # (beside the foremost) the foremost
+        lead = order[0]
+        keep = np.where(pred >= 0, pred, lead)
+        keep[lead] = -1
+        gap_err = np.where(keep >= 0, s[keep] - s - (x[keep] - x), 0.0)
+        split_behind = np.zeros(len(slots), dtype=bool)
+        for j in range(len(slots)):
+            if pred[j] >= 0 and (slots[pred[j]], slots[j]) in self._split:
+                k = pred[j]
+                while k >= 0:  # everyone ahead of a split slows for it
+                    split_behind[k] = True
+                    k = pred[k]
+        v_new = np.zeros(len(slots))
+        self.waiting = {}
+        checked: dict[Link, str] = {}
+        for j in order:
+            b = dec[j]
+            # what is in the lane: a stranger, one reaction time
+            caps = [
+                safe_speed(
+                    free[j] - L[j] / 2 - self.standstill_gap_m, v_block[j], self.headway_s, b
+                )
+            ]
+            # the end of the route: a planned stop
+            # (and where the path formation stops the slot: its offset short of the end)
+            end = min(f.length_m - front[j] - 1.0, f.slot_stop_m[slots[j]] - s[j])
+            caps.append(safe_speed(end, 0.0, dt, b))
+            k = pred[j]
+            if k >= 0:  # the platoon member ahead: its new speed is known, one step of reaction
+                g = s[k] - L[k] / 2 - front[j] - self.standstill_gap_m
+                caps.append(safe_speed(g, v_new[k], dt, b))
+            for _, base in f.links:
+                if not (front[j] - 0.01 < base.stop_m < front[j] + look):
+                    continue
+                link = base.for_offset(y[j])
+                if link not in checked:
+                    checked[link] = self._may_not_enter(
+                        conn, link, f, float(L.max()), float(W.max()), v[j], acc[j], own
+                    )
+                why = checked[link]
+                if not why:
+                    continue
+                d = max(link.stop_m - front[j] - STOP_LINE_MARGIN_M, 0.0)
+                need = v[j] ** 2 / (2 * max(d, 1e-3))
+                if need > (b if why.startswith("signal") else 2 * b):
+                    continue  # cannot stop before the line any more: it goes on
+                caps.append(safe_speed(d, 0.0, dt, b))
+                self.waiting[int(slots[j])] = why
+                break
+            # arc speed along the route's line -> the slot's own speed along its offset line
+            c = scale[j]
+            v_safe = float(min(caps)) * c
+            if keep[j] >= 0:
+                want = v_new[keep[j]] + self.gap_gain_1ps * gap_err[j]
+                want = min(max(want, 0.0), limit[j]) * c
+            else:
+                want = min(f.speed_mps, limit[j]) * c
+            if split_behind[j] and not inside[j]:
+                want = min(want, self.reform_speed_fraction * f.speed_mps)
+            now = v[j] * c_now[j]
+            vj = min(want, vmax[j], now + acc[j] * dt, v_safe)
+            floor = max(0.0, now - b * dt)
+            if vj < floor:
+                if v_safe < floor:  # forced: brake as hard as it takes
+                    vj = max(0.0, v_safe)
+                    if j not in self._forced:
+                        self.forced_brakings += 1
+                    self._forced.add(j)
+                else:
+                    vj = floor
+            if v_safe >= floor:
+                self._forced.discard(j)
+            v_new[j] = vj / c
+        events = self._splits(slots, pred, s + v_new * dt, x)
+        speeds = np.full(f.n, float(v_new[order[0]]))
+        speeds[slots] = v_new
+        f.set_speeds(t, speeds)
+        self.speed_mps = float(v_new[order[0]])
+        if self.speed_mps < f.speed_mps - 1e-9:
             self.held_s += dt
+        return events
+
+    def _splits(self, slots, pred, s_next, x):
+        events = []
+        for j in range(len(slots)):
+            k = pred[j]
+            if k < 0:
+                continue
+            key = (int(slots[k]), int(slots[j]))
+            err = s_next[k] - s_next[j] - (x[k] - x[j])
+            if key not in self._split and err > self.split_gap_m:
+                self._split.add(key)
+                self.splits += 1
+                why = self.waiting.get(key[1], "held back")
+                events.append((key[1], f"split from slot {key[0]} ({why})"))
+            elif key in self._split and err < self.rejoin_gap_m:
+                self._split.discard(key)
+                self.rejoins += 1
+                events.append((key[1], f"re-joined slot {key[0]}"))
+        return events
+
+    def _may_not_enter(self, conn, link: Link, f, length, width, speed, accel, own) -> str:
+        """Why a car may not enter the junction by ``link`` now ("" if it may)."""
+        state, is_open = link_info(conn, link)
+        if state in STOP_STATES:
+            return f"signal {state}"
+        if state in YIELD_STATES and not is_open:
+            return "right of way"
+        need = self.standstill_gap_m + length
+        try:
+            room = conn.lane.getLength(link.to_lane)
+            need = min(need, room)
+            for vid in conn.lane.getLastStepVehicleIDs(link.to_lane):
+                sp = max(conn.vehicle.getSpeed(vid), 0.0)
+                if vid in own and sp > 0.5:
+                    continue  # a platoon member driving on: the column keeps its gap to it
+                back = conn.vehicle.getLanePosition(vid) - conn.vehicle.getLength(vid)
+                room = min(room, back + sp * sp / (2 * conn.vehicle.getDecel(vid)))
+            if room < need:
+                return "no room after the junction"
+            for via in link.vias:
+                for vid in conn.lane.getLastStepVehicleIDs(via):
+                    if vid not in own and conn.vehicle.getSpeed(vid) < 1.0:
+                        return "a vehicle stands in the junction"
+            if self._person_in_the_way(conn, link, f, length, width, speed, accel):
+                return "a person on the crossing"
+        except sumo_exceptions():
+            return ""
+        return ""
+
+    def _person_in_the_way(self, conn, link, f, length, width, speed, accel) -> bool:
+        if link not in self._crossings:
+            lanes = {c for via in link.vias for c in conn.lane.getInternalFoes(via)}
+            self._crossings[link] = tuple(
+                sorted(c.rpartition("_")[0] for c in lanes if _is_crossing_lane(c))
+            )
+        persons = [p for c in self._crossings[link] for p in conn.edge.getLastStepPersonIDs(c)]
+        if not persons:
+            return False
+        way = link.exit_m + length - link.stop_m
+        a = max(accel, 0.5)
+        t_clear = (-speed + np.sqrt(speed * speed + 2 * a * way)) / a
+        arcs = np.arange(link.stop_m, link.exit_m + length + 0.5, 1.0)
+        c, _ = f.centre_at(arcs)
+        ts = np.linspace(0.0, t_clear, max(2, int(t_clear / 0.5) + 1))
+        for p in persons:
+            px, py = conn.person.getPosition(p)
+            sp = conn.person.getSpeed(p)
+            h = np.radians(90.0 - conn.person.getAngle(p))  # SUMO's compass degrees
+            tx = px + sp * np.cos(h) * ts
+            ty = py + sp * np.sin(h) * ts
+            d = np.hypot(tx[:, None] - c[None, :, 0], ty[:, None] - c[None, :, 1])
+            if d.min() < width / 2 + 1.0:
+                return True
+        return False
