@@ -1,11 +1,11 @@
 """Command line: ``rect-platoon run | plot | animate | report | compare | sweep``.
 
 ``run SCENARIO [--out DIR] [--seed N] [--duration S] [--step S] [--no-plots] [--format F]``
-runs a scenario; the others read run folders (or trajectories CSV / Parquet files). The CLI
-only parses arguments and calls the library. Bad input is one line on stderr and exit code 2. A run that does not complete
-keeps every whole step it recorded and says how it ended in summary.json (``status``): Ctrl-C
-exits with 130, SIGTERM with 143, an error mid-run (SUMO dying or not answering within
-``--sumo-timeout`` included) with one line on stderr and exit code 1.
+runs a scenario; the others read run folders (or trajectories CSV / Parquet files). The CLI only
+parses arguments and calls the library. Bad input is one line on stderr and exit code 2. A run
+that does not complete keeps every whole step it recorded and says how it ended in summary.json
+(``status``): Ctrl-C exits with 130, SIGTERM with 143, an error mid-run (SUMO dying or not
+answering within ``--sumo-timeout`` included) with one line on stderr and exit code 1.
 """
 
 from __future__ import annotations

@@ -129,6 +129,7 @@ def _absolute(raw: dict, source: Path) -> dict:
         sc["extends"] = str((here / sc["extends"]).resolve())
     sumo = raw.get("sumo")
     if isinstance(sumo, dict):
+
         def absolute(f):  # ${SUMO_HOME}/... is kept: it means the same anywhere
             return str((here / f).resolve()) if isinstance(f, str) and f[:1] != "$" else f
 

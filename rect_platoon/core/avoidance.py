@@ -116,7 +116,6 @@ class Avoidance:
         self._last_rho = np.ones(n)
         self._obstacle_index: dict = {}
 
-
     def remapped(self, old_of_new, length_m, width_m, car=None) -> "Avoidance":
         """The bookkeeping for a new set of agents: ``old_of_new[a]`` is new agent a's index
         here, or -1 for an agent that is new. Kept agents keep their engagements (those with
@@ -281,11 +280,7 @@ class Avoidance:
                     e.backed_up = True
                     self.target[i] = e.backup
                     continue
-            if (
-                dist < self.params.eps_m
-                or stalled
-                or self._next_in_sight(i, q, e, key, shape)
-            ):
+            if dist < self.params.eps_m or stalled or self._next_in_sight(i, q, e, key, shape):
                 wp = self._waypoints(i, e, shape)
                 nxt = (e.waypoint + (1 if e.sigma < 0 else -1)) % len(wp)
                 goal = self.goal[i]

@@ -184,9 +184,7 @@ class Agents:
         object.__setattr__(self, "gear_change_s", gear)
         _positive("gear_change_s", gear, strict=False)
         if np.any(self.max_steer_rad >= np.pi / 2):
-            raise ValueError(
-                f"max_steer_rad: expected angles below pi/2, got {self.max_steer_rad}"
-            )
+            raise ValueError(f"max_steer_rad: expected angles below pi/2, got {self.max_steer_rad}")
         wheelbase = _per_agent("wheelbase_m", self.wheelbase_m, n).copy()
         wheelbase[np.isnan(wheelbase)] = 0.6 * self.length_m[np.isnan(wheelbase)]
         if not np.all(np.isfinite(wheelbase) & (wheelbase > 0)):

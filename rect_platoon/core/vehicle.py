@@ -195,7 +195,9 @@ def park(q, q_slot, wheelbase_m, max_curvature_1pm, state, gain_1ps):
     backing = (state == 2) & near
     backing &= ~(done | (xi < 0.95 * back_to))
     backing |= near & ~done & (xi > -0.05 * radius)
-    # backing up to -2 (R + |eta|); or, lined up, along the line to the slot either way; else forwards
+
+    # backing up to -2 (R + |eta|); or, lined up, along the line to the slot either way;
+    # else forwards
     def towards(target):  # v = gain (target - xi), at least PARK_CREEP_MPS outside 10 cm
         gap = target - xi
         return gain_1ps * gap + PARK_CREEP_MPS * np.clip(gap / 0.1, -1.0, 1.0)

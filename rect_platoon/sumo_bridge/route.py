@@ -259,18 +259,21 @@ class YieldingReference:
       Krauss's safe speed (:func:`safe_speed`) with ``headway_s`` of reaction, at the
       vehicle's decel, ``standstill_gap_m`` behind it; behind the slot ahead (a platoon member
       whose reference it knows) with one step of reaction instead;
-    * stops at a junction's stop line when it may not enter: its link shows red, yellow or
-      red-yellow, or it is a minor link (``g``, ``m``, ``o``, ``s``, ``=``) that SUMO would not open
-      to a vehicle arriving now (its foes coming); or the junction could not be left: the lane after
-      it has no room for the car (the back of its last vehicle, plus that vehicle's braking
-      distance, less than the car's length plus ``standstill_gap_m`` from the lane's start), a
-      vehicle stands on the link's internal lanes, or a person on a crossing the link crosses is, or
-      within the time the car needs to clear the junction will be, within half a vehicle width plus
-      1 m of the route through it. A slot that can no longer stop before the line within its decel
-      when the signal changes goes on (the yellow dilemma, as SUMO's drivers do; a waiting car stops
-      :data:`STOP_LINE_MARGIN_M` before the line); for the other
-      reasons it brakes harder, up to twice its decel. So each car obeys its own link: the slots
-      behind a changing signal wait at the line while those past it go on;
+    * stops at a junction's stop line when it may not enter. Each slot asks about its own
+      lane's link (:meth:`Link.for_offset`). It may not enter when the link shows red, yellow
+      or red-yellow; when it is a minor link (``g``, ``m``, ``o``, ``s``, ``=``) that SUMO would
+      not open to a vehicle arriving now (its foes coming); or when the junction could not be
+      left: the lane after it has no room for the car (the back of its last vehicle, plus that
+      vehicle's braking distance, is less than the car's length plus ``standstill_gap_m``
+      from the lane's start; a platoon member driving on does not count), a vehicle stands on
+      the link's internal lanes, a person is on a crossing the link crosses, or a person about
+      to step onto one would come within half a vehicle width plus 1 m of the route through
+      the junction in the time the car needs to clear it. A waiting car stops
+      :data:`STOP_LINE_MARGIN_M` before the line. When a signal changes, a slot that could stop
+      before the line only beyond its vType decel goes on (the yellow dilemma, as SUMO's
+      drivers do); one already stopping, or waiting for anything else, stops unless that takes
+      more than twice its decel. So the slots behind a changing signal wait at the line while
+      those past it go on;
     * stops before the end of the route (the front 1 m short of the last lane's end);
     * is reached from the current speed within the vehicle's accel and
       :data:`PLAN_DECEL_SHARE` of its decel (the car, which lags its reference a little,
@@ -278,9 +281,11 @@ class YieldingReference:
       in ``forced_brakings``).
 
     A split: a slot more than ``split_gap_m`` behind its formation place behind the slot ahead
-    of it; re-joined when back within ``rejoin_gap_m``. While a slot behind it is split, a
-    slot drives at ``reform_speed_fraction`` of the formation's speed (not inside a junction),
-    so that the rest catches up. Splits and re-joins are returned as events and counted.
+    of it; re-joined when back within ``rejoin_gap_m``. While a slot behind it is split, a slot
+    drives at most at ``reform_speed_fraction`` of the formation's speed, and no more than
+    ``reform_leash_m`` beyond its formation place ahead of the part left behind (it waits, out
+    of junctions, for a part held at a signal), so that the rest catches up. Splits and re-joins
+    are returned as events and counted.
     """
 
     def __init__(
@@ -293,6 +298,7 @@ class YieldingReference:
         gap_gain_1ps=0.5,
         split_gap_m=10.0,
         rejoin_gap_m=2.0,
+        reform_leash_m=40.0,
     ):
         self.formation = formation
         self.headway_s, self.standstill_gap_m = headway_s, standstill_gap_m
@@ -300,6 +306,7 @@ class YieldingReference:
         self.reform_speed_fraction = reform_speed_fraction
         self.gap_gain_1ps = gap_gain_1ps
         self.split_gap_m, self.rejoin_gap_m = split_gap_m, rejoin_gap_m
+        self.reform_leash_m = reform_leash_m
         self.speed_mps = getattr(formation, "speed_mps", 0.0)  # the foremost slot's
         self.held_s = 0.0  # time the foremost slot's reference ran below the formation's speed
         self.splits = self.rejoins = self.forced_brakings = 0
@@ -307,6 +314,7 @@ class YieldingReference:
         self._split: set[tuple[int, int]] = set()
         self._forced: set[int] = set()
         self._started: set[int] = set()  # slots whose reference speed was set once
+        self._stopping: set = set()  # (slot, link): stopping at that link's line
         self._crossings: dict[Link, tuple[str, ...]] = {}
         lanes = getattr(formation, "lanes", ())
         self._lane_start = np.array([x[0] for x in lanes] or [0.0])
@@ -356,7 +364,8 @@ class YieldingReference:
         # the reference brakes at a share of the car's decel: the car lags it a little and
         # must still be able to stop where it stops (measured: at the full decel a car
         # overshot its stopped reference by 1.7 m at the end of a route)
-        dec = PLAN_DECEL_SHARE * np.asarray(decel_mps2, float)
+        dec_full = np.asarray(decel_mps2, float)
+        dec = PLAN_DECEL_SHARE * dec_full
         vmax = np.asarray(max_speed_mps, float)
         s_all, v_all = f.arcs_m(t)
         s, v = s_all[slots], v_all[slots].copy()
@@ -401,16 +410,22 @@ class YieldingReference:
         keep = np.where(pred >= 0, pred, lead)
         keep[lead] = -1
         gap_err = np.where(keep >= 0, s[keep] - s - (x[keep] - x), 0.0)
+        # everyone ahead of a split slows for it: at most reform_speed_fraction of the
+        # formation's speed, and no farther ahead of the part left behind than the leash
         split_behind = np.zeros(len(slots), dtype=bool)
+        leash_speed = np.full(len(slots), np.inf)
         for j in range(len(slots)):
             if pred[j] >= 0 and (slots[pred[j]], slots[j]) in self._split:
+                free_run = v[j] + self.gap_gain_1ps * (self.reform_leash_m - gap_err[j])
                 k = pred[j]
-                while k >= 0:  # everyone ahead of a split slows for it
+                while k >= 0:
                     split_behind[k] = True
+                    leash_speed[k] = min(leash_speed[k], max(free_run, 0.0))
                     k = pred[k]
         v_new = np.zeros(len(slots))
         self.waiting = {}
         checked: dict[Link, str] = {}
+        stopping: set = set()
         for j in order:
             b = dec[j]
             # what is in the lane: a stranger, one reaction time
@@ -438,11 +453,24 @@ class YieldingReference:
                 why = checked[link]
                 if not why:
                     continue
-                d = max(link.stop_m - front[j] - STOP_LINE_MARGIN_M, 0.0)
-                need = v[j] ** 2 / (2 * max(d, 1e-3))
-                if need > (b if why.startswith("signal") else 2 * b):
+                key = (int(slots[j]), link)
+                d_line = link.stop_m - front[j]
+                d = max(d_line - STOP_LINE_MARGIN_M, 0.0)
+                full = dec_full[j]
+                need = v[j] ** 2 / (2 * max(d_line - 0.25, 1e-3))
+                # a signal that changes lets a car go on that could stop only beyond its decel;
+                # one already stopping for it, or that waits for anything else, stops unless
+                # that takes more than twice its decel
+                limit_b = (
+                    full if why.startswith("signal") and key not in self._stopping else 2 * full
+                )
+                if need > limit_b:
                     continue  # cannot stop before the line any more: it goes on
-                caps.append(safe_speed(d, 0.0, dt, b))
+                if v[j] ** 2 / (2 * max(d, 1e-3)) <= b:
+                    caps.append(safe_speed(d, 0.0, dt, b))
+                else:  # short of the margin: stop at the line, as hard as it takes
+                    caps.append(safe_speed(max(d_line - 0.25, 0.0), 0.0, dt, full))
+                stopping.add(key)
                 self.waiting[int(slots[j])] = why
                 break
             # arc speed along the route's line -> the slot's own speed along its offset line
@@ -454,7 +482,7 @@ class YieldingReference:
             else:
                 want = min(f.speed_mps, limit[j]) * c
             if split_behind[j] and not inside[j]:
-                want = min(want, self.reform_speed_fraction * f.speed_mps)
+                want = min(want, self.reform_speed_fraction * f.speed_mps, leash_speed[j])
             now = v[j] * c_now[j]
             vj = min(want, vmax[j], now + acc[j] * dt, v_safe)
             floor = max(0.0, now - b * dt)
@@ -469,6 +497,7 @@ class YieldingReference:
             if v_safe >= floor:
                 self._forced.discard(j)
             v_new[j] = vj / c
+        self._stopping = stopping
         events = self._splits(slots, pred, s + v_new * dt, x)
         speeds = np.full(f.n, float(v_new[order[0]]))
         speeds[slots] = v_new
@@ -527,13 +556,36 @@ class YieldingReference:
         return ""
 
     def _person_in_the_way(self, conn, link, f, length, width, speed, accel) -> bool:
+        """Is a person on a crossing the link crosses, or about to step onto one (on the
+        junction's walking area with the crossing next on its way) and within half a vehicle
+        width plus 1 m of the route through the junction within the time the car needs to
+        clear it (walking from the crossing's nearer end along it at its speed, at least
+        1 m/s)?"""
         if link not in self._crossings:
             lanes = {c for via in link.vias for c in conn.lane.getInternalFoes(via)}
-            self._crossings[link] = tuple(
-                sorted(c.rpartition("_")[0] for c in lanes if _is_crossing_lane(c))
+            crossings = sorted(c for c in lanes if _is_crossing_lane(c))
+            junction = link.vias[0][1:].rpartition("_")[0].rpartition("_")[0] if link.vias else ""
+            walks = tuple(
+                e for e in conn.edge.getIDList() if re.fullmatch(rf":{re.escape(junction)}_w\d+", e)
             )
-        persons = [p for c in self._crossings[link] for p in conn.edge.getLastStepPersonIDs(c)]
-        if not persons:
+            shapes = {c.rpartition("_")[0]: np.asarray(conn.lane.getShape(c)) for c in crossings}
+            self._crossings[link] = (shapes, walks)
+        shapes, walks = self._crossings[link]
+        if any(conn.edge.getLastStepPersonIDs(c) for c in shapes):
+            return True  # Choice: nobody enters while a person is on the crossing
+        tracks = []  # (start xy, velocity xy) of each person about to step on
+        for w in walks:
+            for p in conn.edge.getLastStepPersonIDs(w):
+                nxt = conn.person.getNextEdge(p)
+                if nxt not in shapes:
+                    continue
+                xy = np.asarray(conn.person.getPosition(p))
+                ends = shapes[nxt][[0, -1]]
+                near = int(np.argmin(np.hypot(*(ends - xy).T)))
+                d = ends[1 - near] - ends[near]
+                v = max(conn.person.getSpeed(p), 1.0) * d / max(np.hypot(*d), 1e-9)
+                tracks.append((ends[near], v))
+        if not tracks:
             return False
         way = link.exit_m + length - link.stop_m
         a = max(accel, 0.5)
@@ -541,13 +593,10 @@ class YieldingReference:
         arcs = np.arange(link.stop_m, link.exit_m + length + 0.5, 1.0)
         c, _ = f.centre_at(arcs)
         ts = np.linspace(0.0, t_clear, max(2, int(t_clear / 0.5) + 1))
-        for p in persons:
-            px, py = conn.person.getPosition(p)
-            sp = conn.person.getSpeed(p)
-            h = np.radians(90.0 - conn.person.getAngle(p))  # SUMO's compass degrees
-            tx = px + sp * np.cos(h) * ts
-            ty = py + sp * np.sin(h) * ts
-            d = np.hypot(tx[:, None] - c[None, :, 0], ty[:, None] - c[None, :, 1])
+        for (px, py), (vx, vy) in tracks:
+            d = np.hypot(
+                px + vx * ts[:, None] - c[None, :, 0], py + vy * ts[:, None] - c[None, :, 1]
+            )
             if d.min() < width / 2 + 1.0:
                 return True
         return False
