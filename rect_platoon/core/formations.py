@@ -244,6 +244,8 @@ class PathFormation:
         self.links = tuple(links)  # (arc_m, label): where the path crosses a junction
         # (arc_m where it starts, label, speed limit m/s): the lanes the path runs on, in order
         self.lanes = tuple(lanes)
+        # per slot: how far the centre is ahead of the point on the path (see reference)
+        self.axle_ahead_m = np.zeros(self.n)
         self.offsets = shape._offsets.copy()
         self.speed_mps = float(speed_mps)
         self.start_m = float(start_m)
@@ -286,6 +288,17 @@ class PathFormation:
         s, v = self.arcs_m(t)
         k = int(np.argmax(self.offsets[:, 0]))
         return float(s[k] - self.offsets[k, 0]), float(v[k])
+
+    def set_axle_ahead(self, t: float, slots, ahead_m) -> None:
+        """From time t on, the centres of ``slots`` are ``ahead_m`` ahead of their points on
+        the path (see :meth:`reference`); their centres stay where they are at t (their arcs
+        move back by the change)."""
+        slots = np.asarray(slots, dtype=int)
+        s, _ = self.arcs_m(t)
+        change = np.asarray(ahead_m, dtype=float) - self.axle_ahead_m[slots]
+        s[slots] -= change
+        self._s_k, self._t_k = s, t
+        self.axle_ahead_m[slots] += change
 
     def set_speed(self, t: float, speed_mps: float) -> None:
         """From time t on, every slot's reference moves at ``speed_mps`` (a co-simulation
@@ -393,13 +406,22 @@ class PathFormation:
         return self.points[k] + (s - self.arc[k])[..., None] * u, u
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """q_if(t) and qdot_if(t), each of shape (n, 3)."""
+        """q_if(t) and qdot_if(t), each of shape (n, 3).
+
+        A slot with an ``axle_ahead_m`` a > 0 (a car's half wheelbase) has its rear axle on
+        the path (at its lateral offset) and its centre a ahead of it along the path's
+        heading: the reference then moves as a kinematic bicycle does (its rear axle along
+        the path, no slip), so that a car can follow it exactly."""
         s, sdot = self.arcs_m(t)
         y = self.offsets[:, 1]
+        a = self.axle_ahead_m
         c, dc = self.centre_at(s)
         h, dh = self.heading_at(s)
+        e = np.stack([np.cos(h), np.sin(h)], axis=-1)
         normal = np.stack([-np.sin(h), np.cos(h)], axis=-1)
-        dnormal = np.stack([-np.cos(h), -np.sin(h)], axis=-1) * dh[:, None]
-        q = np.column_stack([c + y[:, None] * normal, h + self.offsets[:, 2]])
-        qd = np.column_stack([(dc + y[:, None] * dnormal) * sdot[:, None], dh * sdot])
+        # d normal / ds = -e dh/ds, d e / ds = normal dh/ds
+        xy = c + y[:, None] * normal + a[:, None] * e
+        dxy = dc + (a[:, None] * normal - y[:, None] * e) * dh[:, None]
+        q = np.column_stack([xy, h + self.offsets[:, 2]])
+        qd = np.column_stack([dxy * sdot[:, None], dh * sdot])
         return q, qd

@@ -210,6 +210,7 @@ class Platoon(StepListener):
         self.min_obstacle_gap_m = np.inf
         self.sumo_collisions: dict[tuple[str, str], dict] = {}
         self.sumo_lane_only_collisions: dict[tuple[str, str], dict] = {}
+        self.background_collisions: set[tuple[str, str]] = set()  # among other traffic only
         self.obstacles_seen: dict[tuple[str, str], str] = {}
         self.last_command = None
         self.net_file = net_file(conn)  # for the summary: plots draw the network
@@ -299,14 +300,19 @@ class Platoon(StepListener):
             self._drop(vid, t, "removed from the simulation")
 
     def _collect_collisions(self, now):
-        """SUMO's collisions this step, each (collider, victim) pair once. SUMO checks on its
-        own lane model: a car placed with moveToXY is mapped onto a lane, and two cars mapped
-        onto one (internal) lane "collide" once their extents along it overlap, however far
-        apart they are across it (SUMO_NOTES). A collision between two vehicles whose
-        rectangles (SUMO's own poses now) are more than :data:`LANE_ONLY_GAP_M` apart is kept
-        apart, in ``sumo_lane_only_collisions`` with that gap; the others are collisions."""
+        """SUMO's collisions this step that involve one of this platoon's vehicles, each
+        (collider, victim) pair once (the others, among other traffic only, are counted in
+        ``background_collisions``). SUMO checks on its own lane model: a car placed with
+        moveToXY is mapped onto a lane, and two cars mapped onto one (internal) lane "collide"
+        once their extents along it overlap, however far apart they are across it
+        (SUMO_NOTES). A collision between two vehicles whose rectangles (SUMO's own poses now)
+        are more than :data:`LANE_ONLY_GAP_M` apart is kept apart, in
+        ``sumo_lane_only_collisions`` with that gap; the others are collisions."""
         for c in self.conn.simulation.getCollisions():
             key = (c.collider, c.victim)
+            if not self._ours(c.collider) and not self._ours(c.victim):
+                self.background_collisions.add(key)
+                continue
             if key in self.sumo_collisions or key in self.sumo_lane_only_collisions:
                 continue
             row = {
@@ -320,7 +326,11 @@ class Platoon(StepListener):
             if gap is not None and gap > LANE_ONLY_GAP_M:
                 self.sumo_lane_only_collisions[key] = {**row, "gap_m": gap}
             else:
-                self.sumo_collisions[key] = row
+                self.sumo_collisions[key] = {**row, "gap_m": gap}
+
+    def _ours(self, vid) -> bool:
+        """Is (or was) ``vid`` a vehicle this platoon controls?"""
+        return vid in self._controlled or vid in self.dropped
 
     def _rectangle_gap(self, a, b) -> float | None:
         """The distance between two vehicles' rectangles as SUMO has them now (None when one
@@ -426,6 +436,9 @@ class Platoon(StepListener):
             max_turn_rate_radps=ps["max_turn_rate_radps"][slots],
             **car,
         )
+        if self.car_like and hasattr(self.formation, "axle_ahead_m"):
+            # a car's reference runs its rear axle along the road (see PathFormation)
+            self.formation.set_axle_ahead(self.t, slots, 0.5 * agents.wheelbase_m)
         formation = Subset(self.formation, tuple(int(s) for s in slots))
         old_of_new = [old_ids.index(v) if v in old_ids else -1 for v in self.ids]
         if self.controller is None:
@@ -568,7 +581,8 @@ class Platoon(StepListener):
             )
             if any(in_column(other) for other in self.slots):
                 continue  # a controlled car ahead of it: it goes first
-            at_end = f.length_m - (s[slot] + self.length_m[k] / 2) < 1.5
+            front = s[slot] + getattr(f, "axle_ahead_m", np.zeros(f.n))[slot] + self.length_m[k] / 2
+            at_end = f.length_m - front < 1.5
             if not (at_end or any(in_column(h) for h in handed_slots)) or v[slot] > 0.05:
                 continue
             if vid not in before_ids:
@@ -664,6 +678,7 @@ class Platoon(StepListener):
             "sumo_collision_count": len(self.sumo_collisions),
             "sumo_collisions": list(self.sumo_collisions.values()),
             "sumo_lane_only_collisions": list(self.sumo_lane_only_collisions.values()),
+            "sumo_background_collision_count": len(self.background_collisions),
             "events": [str(e) for e in self.events],
             "vehicles_lost": sorted(self.dropped - set(self.handed_back)),
             "obstacles_seen": _count(self.obstacles_seen.values()),

@@ -17,7 +17,7 @@ from .api import SumoError, sumo_exceptions
 
 STOP_STATES = "ryu"  # SUMO link states a road reference stops for: red, yellow, red-yellow
 # minor links (green without priority, unregulated minor, off-blinking, stop sign, all-way
-# stop): a road reference enters only when SUMO would open the link (no foe coming)
+# stop): a road reference enters only when no foe is coming
 YIELD_STATES = "gmos="
 
 
@@ -30,6 +30,8 @@ DEFAULT_MAX_CURVATURE_1PM = float(np.tan(DEFAULT_MAX_STEER_RAD) / DEFAULT_WHEELB
 # inner car of two abreast through a right turn ran wide into the outer one's lane)
 PATH_CURVATURE_SHARE = 0.8
 PLAN_DECEL_SHARE = 0.8
+FOE_WAITING_S = 3.0  # a foe that has stood this long inside the junction waits for us
+FOE_TIME_GAP_S = 1.0  # the gap a car on a minor link leaves before a foe (SUMO's jmTimegapMinor)
 # Choice: a car waiting at a junction stops with its front this far before the stop line, so
 # that SUMO maps it onto its approach lane, not into the junction (measured: at 0.5 m a car
 # that lagged its reference was mapped onto the internal lane, SUMO's own cars then waited
@@ -241,6 +243,11 @@ def _is_crossing_lane(lane_id: str) -> bool:
     return re.fullmatch(r":.+_c\d+_\d+", lane_id) is not None
 
 
+def _junction_of(link: Link) -> str:
+    """The junction a link crosses: its internal lane ``:<junction>_<k>_<lane>``."""
+    return link.vias[0][1:].rpartition("_")[0].rpartition("_")[0] if link.vias else ""
+
+
 class YieldingReference:
     """The road rules of a road-following formation (a :class:`PathFormation` from
     :func:`path_formation_for`): each slot's reference drives along the route as a car.
@@ -261,8 +268,8 @@ class YieldingReference:
       whose reference it knows) with one step of reaction instead;
     * stops at a junction's stop line when it may not enter. Each slot asks about its own
       lane's link (:meth:`Link.for_offset`). It may not enter when the link shows red, yellow
-      or red-yellow; when it is a minor link (``g``, ``m``, ``o``, ``s``, ``=``) that SUMO would
-      not open to a vehicle arriving now (its foes coming); or when the junction could not be
+      or red-yellow; when it is a minor link (``g``, ``m``, ``o``, ``s``, ``=``) and a foe is
+      coming (:meth:`_foe_coming`); or when the junction could not be
       left: the lane after it has no room for the car (the back of its last vehicle, plus that
       vehicle's braking distance, is less than the car's length plus ``standstill_gap_m``
       from the lane's start; a platoon member driving on does not count), a vehicle stands on
@@ -281,11 +288,12 @@ class YieldingReference:
       in ``forced_brakings``).
 
     A split: a slot more than ``split_gap_m`` behind its formation place behind the slot ahead
-    of it; re-joined when back within ``rejoin_gap_m``. While a slot behind it is split, a slot
-    drives at most at ``reform_speed_fraction`` of the formation's speed, and no more than
-    ``reform_leash_m`` beyond its formation place ahead of the part left behind (it waits, out
-    of junctions, for a part held at a signal), so that the rest catches up. Splits and re-joins
-    are returned as events and counted.
+    of it; re-joined when back within ``rejoin_gap_m``. While a slot behind it is split, the
+    slots ahead of the split drive at most at the split slot's speed plus ``gap_gain_1ps``
+    times (``reform_leash_m`` less its offset error): they wait for the part left behind. Yet
+    no slower than ``reform_min_speed_mps`` (a car standing on the road would hold up the
+    traffic the part left behind may be waiting for), and not inside a junction. Splits and
+    re-joins are returned as events and counted.
     """
 
     def __init__(
@@ -294,19 +302,19 @@ class YieldingReference:
         headway_s=1.0,
         standstill_gap_m=2.0,
         lane_margin_m=0.5,
-        reform_speed_fraction=0.75,
         gap_gain_1ps=0.5,
         split_gap_m=10.0,
         rejoin_gap_m=2.0,
-        reform_leash_m=40.0,
+        reform_leash_m=0.0,
+        reform_min_speed_mps=2.0,
     ):
         self.formation = formation
         self.headway_s, self.standstill_gap_m = headway_s, standstill_gap_m
         self.lane_margin_m = lane_margin_m
-        self.reform_speed_fraction = reform_speed_fraction
         self.gap_gain_1ps = gap_gain_1ps
         self.split_gap_m, self.rejoin_gap_m = split_gap_m, rejoin_gap_m
         self.reform_leash_m = reform_leash_m
+        self.reform_min_speed_mps = reform_min_speed_mps
         self.speed_mps = getattr(formation, "speed_mps", 0.0)  # the foremost slot's
         self.held_s = 0.0  # time the foremost slot's reference ran below the formation's speed
         self.splits = self.rejoins = self.forced_brakings = 0
@@ -315,7 +323,9 @@ class YieldingReference:
         self._forced: set[int] = set()
         self._started: set[int] = set()  # slots whose reference speed was set once
         self._stopping: set = set()  # (slot, link): stopping at that link's line
-        self._crossings: dict[Link, tuple[str, ...]] = {}
+        self._crossings: dict[Link, tuple] = {}
+        self._foes: dict[Link, tuple] = {}
+        self._foe_still_since: dict[str, float] = {}  # foe in a junction -> standing since
         lanes = getattr(formation, "lanes", ())
         self._lane_start = np.array([x[0] for x in lanes] or [0.0])
         self._lane_limit = np.array([x[2] for x in lanes] or [np.inf])
@@ -385,7 +395,9 @@ class YieldingReference:
             obstacles.circle_velocity,
         )
         free, v_block = free[slots], v_block[slots]
-        front = s + L / 2
+        # the centre is ``axle_ahead_m`` ahead of a slot's arc (a car's rear axle on the path)
+        centre = s + getattr(f, "axle_ahead_m", np.zeros(f.n))[slots]
+        front = centre + L / 2
         limit = self.speed_limit(s)
         # a slot y to the left of the route's line moves (1 - y kappa) times the line's arc
         # speed: in a turn the outer slot's reference drives faster, within its own limits
@@ -396,7 +408,7 @@ class YieldingReference:
         scale = np.clip(1.0 - y * kappa_next, 0.2, None)
         inside = np.zeros(len(slots), dtype=bool)
         for _, link in f.links:
-            inside |= (front > link.stop_m) & (s - L / 2 < link.exit_m)
+            inside |= (front > link.stop_m) & (centre - L / 2 < link.exit_m)
         order = np.argsort(-x, kind="stable")  # front to back
         pred = np.full(len(slots), -1)
         for rank, j in enumerate(order):
@@ -410,8 +422,7 @@ class YieldingReference:
         keep = np.where(pred >= 0, pred, lead)
         keep[lead] = -1
         gap_err = np.where(keep >= 0, s[keep] - s - (x[keep] - x), 0.0)
-        # everyone ahead of a split slows for it: at most reform_speed_fraction of the
-        # formation's speed, and no farther ahead of the part left behind than the leash
+        # everyone ahead of a split waits for the part left behind (the leash)
         split_behind = np.zeros(len(slots), dtype=bool)
         leash_speed = np.full(len(slots), np.inf)
         for j in range(len(slots)):
@@ -420,7 +431,7 @@ class YieldingReference:
                 k = pred[j]
                 while k >= 0:
                     split_behind[k] = True
-                    leash_speed[k] = min(leash_speed[k], max(free_run, 0.0))
+                    leash_speed[k] = min(leash_speed[k], max(free_run, self.reform_min_speed_mps))
                     k = pred[k]
         v_new = np.zeros(len(slots))
         self.waiting = {}
@@ -431,7 +442,10 @@ class YieldingReference:
             # what is in the lane: a stranger, one reaction time
             caps = [
                 safe_speed(
-                    free[j] - L[j] / 2 - self.standstill_gap_m, v_block[j], self.headway_s, b
+                    free[j] - (front[j] - s[j]) - self.standstill_gap_m,
+                    v_block[j],
+                    self.headway_s,
+                    b,
                 )
             ]
             # the end of the route: a planned stop
@@ -440,7 +454,7 @@ class YieldingReference:
             caps.append(safe_speed(end, 0.0, dt, b))
             k = pred[j]
             if k >= 0:  # the platoon member ahead: its new speed is known, one step of reaction
-                g = s[k] - L[k] / 2 - front[j] - self.standstill_gap_m
+                g = centre[k] - L[k] / 2 - front[j] - self.standstill_gap_m
                 caps.append(safe_speed(g, v_new[k], dt, b))
             for _, base in f.links:
                 if not (front[j] - 0.01 < base.stop_m < front[j] + look):
@@ -482,7 +496,7 @@ class YieldingReference:
             else:
                 want = min(f.speed_mps, limit[j]) * c
             if split_behind[j] and not inside[j]:
-                want = min(want, self.reform_speed_fraction * f.speed_mps, leash_speed[j])
+                want = min(want, leash_speed[j])
             now = v[j] * c_now[j]
             vj = min(want, vmax[j], now + acc[j] * dt, v_safe)
             floor = max(0.0, now - b * dt)
@@ -528,10 +542,10 @@ class YieldingReference:
 
     def _may_not_enter(self, conn, link: Link, f, length, width, speed, accel, own) -> str:
         """Why a car may not enter the junction by ``link`` now ("" if it may)."""
-        state, is_open = link_info(conn, link)
+        state, _ = link_info(conn, link)
         if state in STOP_STATES:
             return f"signal {state}"
-        if state in YIELD_STATES and not is_open:
+        if state in YIELD_STATES and self._foe_coming(conn, link, length, speed, accel, own):
             return "right of way"
         need = self.standstill_gap_m + length
         try:
@@ -555,6 +569,61 @@ class YieldingReference:
             return ""
         return ""
 
+    def _foe_coming(self, conn, link, length, speed, accel, own) -> bool:
+        """Must a car on the minor ``link`` give way now? Yes when a vehicle (not the
+        platoon's) is on an internal lane that crosses the link's (unless it has stood there
+        for :data:`FOE_WAITING_S`: then it waits for this car, a left turner at its waiting
+        point, say), or drives (faster than 1 m/s) towards one on its approach (its next link
+        crosses ours) and would reach the junction within the time the car needs to clear it
+        plus :data:`FOE_TIME_GAP_S`. A foe standing at its own line is waiting (for this car,
+        a signal, a pedestrian): it does not hold the car up (Choice: SUMO's ``isOpen``
+        counts a foe that stands waiting as approaching, and a car moved by moveToXY never
+        gets its turn: measured in the town scenario, 37 s held at B1 with the foe standing
+        1 m before its line)."""
+        if link not in self._foes:
+            internal = {f for via in link.vias for f in conn.lane.getInternalFoes(via)}
+            internal = {f for f in internal if not _is_crossing_lane(f)}
+            junction = _junction_of(link)
+            approach = []
+            for edge in conn.junction.getIncomingEdges(junction) if junction else ():
+                for k in range(conn.edge.getLaneNumber(edge)):
+                    lane = f"{edge}_{k}"
+                    if any(x[4] in internal for x in conn.lane.getLinks(lane)):
+                        approach.append((lane, conn.lane.getLength(lane)))
+            self._foes[link] = (tuple(sorted(internal)), tuple(approach))
+        internal, approach = self._foes[link]
+        now = conn.simulation.getTime()
+        for lane in internal:
+            for v in conn.lane.getLastStepVehicleIDs(lane):
+                if v in own:
+                    continue
+                if conn.vehicle.getSpeed(v) > 0.5:
+                    self._foe_still_since.pop(v, None)
+                    return True
+                since = self._foe_still_since.setdefault(v, now)
+                if now - since < FOE_WAITING_S:
+                    return True
+        horizon = self._clear_time_s(link, length, speed, accel) + FOE_TIME_GAP_S
+        for lane, lane_length in approach:
+            for v in conn.lane.getLastStepVehicleIDs(lane):
+                sp = conn.vehicle.getSpeed(v)
+                if v in own or sp <= 1.0:
+                    continue
+                if (lane_length - conn.vehicle.getLanePosition(v)) / sp >= horizon:
+                    continue
+                nxt = conn.vehicle.getNextLinks(v)
+                if nxt and nxt[0][1] in internal:  # it takes a link that crosses ours
+                    return True
+        return False
+
+    @staticmethod
+    def _clear_time_s(link, length, speed, accel) -> float:
+        """The time a car at ``speed`` before the link's stop line needs (speeding up at
+        ``accel``) to leave the junction with its whole length."""
+        way = link.exit_m + length - link.stop_m
+        a = max(accel, 0.5)
+        return float((-speed + np.sqrt(speed * speed + 2 * a * way)) / a)
+
     def _person_in_the_way(self, conn, link, f, length, width, speed, accel) -> bool:
         """Is a person on a crossing the link crosses, or about to step onto one (on the
         junction's walking area with the crossing next on its way) and within half a vehicle
@@ -564,7 +633,7 @@ class YieldingReference:
         if link not in self._crossings:
             lanes = {c for via in link.vias for c in conn.lane.getInternalFoes(via)}
             crossings = sorted(c for c in lanes if _is_crossing_lane(c))
-            junction = link.vias[0][1:].rpartition("_")[0].rpartition("_")[0] if link.vias else ""
+            junction = _junction_of(link)
             walks = tuple(
                 e for e in conn.edge.getIDList() if re.fullmatch(rf":{re.escape(junction)}_w\d+", e)
             )
@@ -577,8 +646,8 @@ class YieldingReference:
         for w in walks:
             for p in conn.edge.getLastStepPersonIDs(w):
                 nxt = conn.person.getNextEdge(p)
-                if nxt not in shapes:
-                    continue
+                if nxt not in shapes or conn.person.getSpeed(p) < 0.2:
+                    continue  # not going there, or waiting (its signal, a gap)
                 xy = np.asarray(conn.person.getPosition(p))
                 ends = shapes[nxt][[0, -1]]
                 near = int(np.argmin(np.hypot(*(ends - xy).T)))
@@ -587,9 +656,7 @@ class YieldingReference:
                 tracks.append((ends[near], v))
         if not tracks:
             return False
-        way = link.exit_m + length - link.stop_m
-        a = max(accel, 0.5)
-        t_clear = (-speed + np.sqrt(speed * speed + 2 * a * way)) / a
+        t_clear = self._clear_time_s(link, length, speed, accel)
         arcs = np.arange(link.stop_m, link.exit_m + length + 0.5, 1.0)
         c, _ = f.centre_at(arcs)
         ts = np.linspace(0.0, t_clear, max(2, int(t_clear / 0.5) + 1))
