@@ -30,6 +30,8 @@ DEFAULT_MAX_CURVATURE_1PM = float(np.tan(DEFAULT_MAX_STEER_RAD) / DEFAULT_WHEELB
 # inner car of two abreast through a right turn ran wide into the outer one's lane)
 PATH_CURVATURE_SHARE = 0.8
 PLAN_DECEL_SHARE = 0.8
+PRIORITY_STATES = "GMO"  # SUMO link states with priority: green, major, no signal (major)
+FOE_STARTING_M = 15.0  # a foe with priority standing this near its line is about to go
 FOE_WAITING_S = 3.0  # a foe that has stood this long inside the junction waits for us
 FOE_TIME_GAP_S = 1.0  # the gap a car on a minor link leaves before a foe (SUMO's jmTimegapMinor)
 # Choice: a car waiting at a junction stops with its front this far before the stop line, so
@@ -573,13 +575,14 @@ class YieldingReference:
         """Must a car on the minor ``link`` give way now? Yes when a vehicle (not the
         platoon's) is on an internal lane that crosses the link's (unless it has stood there
         for :data:`FOE_WAITING_S`: then it waits for this car, a left turner at its waiting
-        point, say), or drives (faster than 1 m/s) towards one on its approach (its next link
-        crosses ours) and would reach the junction within the time the car needs to clear it
-        plus :data:`FOE_TIME_GAP_S`. A foe standing at its own line is waiting (for this car,
-        a signal, a pedestrian): it does not hold the car up (Choice: SUMO's ``isOpen``
-        counts a foe that stands waiting as approaching, and a car moved by moveToXY never
-        gets its turn: measured in the town scenario, 37 s held at B1 with the foe standing
-        1 m before its line)."""
+        point, say); or is on its approach to a link that crosses ours and either drives
+        (faster than 1 m/s) to reach the junction within the time the car needs to clear it
+        plus :data:`FOE_TIME_GAP_S`, or stands within :data:`FOE_STARTING_M` of its line with
+        priority (its link green or major: it is about to go). A foe standing at a line it
+        must wait at itself (red, a minor link) does not hold the car up (Choice: SUMO's
+        ``isOpen`` counts such a foe as approaching, and a car moved by moveToXY never gets
+        its turn: measured in the town scenario, 37 s held at B1 with the foe standing 1 m
+        before its line)."""
         if link not in self._foes:
             internal = {f for via in link.vias for f in conn.lane.getInternalFoes(via)}
             internal = {f for f in internal if not _is_crossing_lane(f)}
@@ -606,13 +609,20 @@ class YieldingReference:
         horizon = self._clear_time_s(link, length, speed, accel) + FOE_TIME_GAP_S
         for lane, lane_length in approach:
             for v in conn.lane.getLastStepVehicleIDs(lane):
+                if v in own:
+                    continue
                 sp = conn.vehicle.getSpeed(v)
-                if v in own or sp <= 1.0:
-                    continue
-                if (lane_length - conn.vehicle.getLanePosition(v)) / sp >= horizon:
-                    continue
+                to_line = lane_length - conn.vehicle.getLanePosition(v)
+                if sp > 1.0 and to_line / sp >= horizon:
+                    continue  # too far to matter
+                if sp <= 1.0 and to_line > FOE_STARTING_M:
+                    continue  # standing back in a queue
                 nxt = conn.vehicle.getNextLinks(v)
-                if nxt and nxt[0][1] in internal:  # it takes a link that crosses ours
+                if not nxt or nxt[0][4] not in internal:
+                    continue  # it takes a link that does not cross ours
+                # a standing foe with priority (green, or a major road) is about to go; one
+                # that must wait itself (red, a minor link) waits, for us among others
+                if sp > 1.0 or nxt[0][5] in PRIORITY_STATES:
                     return True
         return False
 
