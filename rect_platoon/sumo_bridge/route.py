@@ -327,7 +327,7 @@ class YieldingReference:
         self._stopping: set = set()  # (slot, link): stopping at that link's line
         self._crossings: dict[Link, tuple] = {}
         self._foes: dict[Link, tuple] = {}
-        self._foe_still_since: dict[str, float] = {}  # foe in a junction -> standing since
+        self._foe_still_since: dict = {}  # a standing foe -> since when
         lanes = getattr(formation, "lanes", ())
         self._lane_start = np.array([x[0] for x in lanes] or [0.0])
         self._lane_limit = np.array([x[2] for x in lanes] or [np.inf])
@@ -578,7 +578,8 @@ class YieldingReference:
         point, say); or is on its approach to a link that crosses ours and either drives
         (faster than 1 m/s) to reach the junction within the time the car needs to clear it
         plus :data:`FOE_TIME_GAP_S`, or stands within :data:`FOE_STARTING_M` of its line with
-        priority (its link green or major: it is about to go). A foe standing at a line it
+        priority (its link green or major), for less than :data:`FOE_WAITING_S` so far (it is
+        about to go: its light has just turned green, say). A foe standing at a line it
         must wait at itself (red, a minor link) does not hold the car up (Choice: SUMO's
         ``isOpen`` counts such a foe as approaching, and a car moved by moveToXY never gets
         its turn: measured in the town scenario, 37 s held at B1 with the foe standing 1 m
@@ -613,6 +614,8 @@ class YieldingReference:
                     continue
                 sp = conn.vehicle.getSpeed(v)
                 to_line = lane_length - conn.vehicle.getLanePosition(v)
+                if sp > 0.5:
+                    self._foe_still_since.pop(("prio", v), None)
                 if sp > 1.0 and to_line / sp >= horizon:
                     continue  # too far to matter
                 if sp <= 1.0 and to_line > FOE_STARTING_M:
@@ -620,10 +623,17 @@ class YieldingReference:
                 nxt = conn.vehicle.getNextLinks(v)
                 if not nxt or nxt[0][4] not in internal:
                     continue  # it takes a link that does not cross ours
-                # a standing foe with priority (green, or a major road) is about to go; one
-                # that must wait itself (red, a minor link) waits, for us among others
-                if sp > 1.0 or nxt[0][5] in PRIORITY_STATES:
+                if sp > 1.0:
                     return True
+                # a foe standing with priority (green, or a major road) is about to go, unless
+                # it has stood so for FOE_WAITING_S (it waits: for us, a pedestrian); one that
+                # must wait itself (red, a minor link) waits, for us among others
+                if nxt[0][5] in PRIORITY_STATES:
+                    since = self._foe_still_since.setdefault(("prio", v), now)
+                    if now - since < FOE_WAITING_S:
+                        return True
+                else:
+                    self._foe_still_since.pop(("prio", v), None)
         return False
 
     @staticmethod
