@@ -123,3 +123,62 @@ def test_path_needs_a_translating_shape_and_two_points():
         PathFormation(Formation("circle", 3), L_PATH, 1.0)
     with pytest.raises(ValueError, match="two distinct points"):
         PathFormation(Formation("column", 3), [[1.0, 1.0], [1.0, 1.0]], 1.0)
+
+
+def test_each_slot_drives_at_its_own_speed_continuously():
+    path = PathFormation(Formation("column", 3, spacing_m=8.0), L_PATH, 5.0, start_m=20.0)
+    before, _ = path.arcs_m(2.0)
+    path.set_speeds(2.0, [5.0, 0.0, 2.0])
+    after, rate = path.arcs_m(2.0)
+    assert np.allclose(before, after) and np.allclose(rate, [5.0, 0.0, 2.0])
+    later, _ = path.arcs_m(4.0)
+    assert np.allclose(later - after, [10.0, 0.0, 4.0])
+    with pytest.raises(ValueError, match="non-negative"):
+        path.set_speeds(4.0, [1.0, np.nan, 1.0])
+
+
+def test_a_car_reference_is_a_bicycle_motion_and_its_qdot_is_exact():
+    # with axle_ahead_m a (half a wheelbase) the rear axle runs along the path: its velocity
+    # lies along the heading (no slip, up to the heading's blend at the path's vertices: at
+    # most half a vertex's turn), and qdot is the time derivative
+    from rect_platoon.core.formations import smooth_path
+
+    road = smooth_path(L_PATH, np.tan(np.radians(35)) / 2.7 * 0.8)  # as path_formation_for
+    turn = np.abs(np.diff(np.unwrap(np.arctan2(*np.diff(road, axis=0).T[::-1])))).max()
+    shape = Formation("line", 2, spacing_m=3.2, first_offset_m=-3.2)
+    path = PathFormation(shape, road, 4.0, start_m=20.0)
+    centres, _ = path.reference(0.0)
+    path.set_axle_ahead(0.0, [0, 1], [1.35, 1.35])
+    moved, _ = path.reference(0.0)
+    assert np.allclose(moved[:, :2], centres[:, :2], atol=1e-9)  # centres stay at t
+    h = 1e-6
+    for t in np.linspace(0.5, 14.0, 30):
+        q, qd = path.reference(t)
+        qp, qm = path.reference(t + h)[0], path.reference(t - h)[0]
+        fd = (qp - qm) / (2 * h)
+        fd[:, 2] = wrap_angle(qp[:, 2] - qm[:, 2]) / (2 * h)
+        assert np.allclose(fd, qd, atol=1e-4), t
+        e = np.column_stack([np.cos(q[:, 2]), np.sin(q[:, 2])])
+        n = np.column_stack([-e[:, 1], e[:, 0]])
+        rear = qd[:, :2] - 1.35 * qd[:, 2:3] * n  # d/dt (centre - a e)
+        slip = np.arctan2(np.abs((rear * n).sum(axis=1)), (rear * e).sum(axis=1))
+        # the slot on the line; the one 3.2 m inside this tight curve (radius 4.8 m: its
+        # own 1.6 m) slips more where the heading turns between two vertices (measured 5.7
+        # degrees): a car tracks it with a small error, never slipping itself
+        assert slip[0] <= 0.5 * turn + 1e-6, (t, slip, turn)
+
+
+def test_smoothing_bounds_the_curvature_and_stays_near_the_road():
+    from rect_platoon.core.formations import path_curvature, smooth_path
+
+    kmax = np.tan(np.radians(35)) / 2.7
+    shift = np.array([[0, 0], [50, 0], [53, 3.3], [100, 3.3]], dtype=float)  # 3.3 m over 3 m
+    corner = np.array([[0, 0], [50, 0], [50, -50]], dtype=float)
+    for raw in (shift, corner, L_PATH):
+        p = smooth_path(raw, kmax)
+        assert path_curvature(p).max() <= kmax
+        line = shapely.LineString(raw)
+        assert shapely.LineString(p).hausdorff_distance(line) < 2.0
+        assert np.allclose(p[0], raw[0]) and np.allclose(p[-1], raw[-1])  # the ends stay
+    straight = smooth_path([[0, 0], [10, 0], [20, 0]], kmax)
+    assert np.allclose(straight[:, 1], 0.0)

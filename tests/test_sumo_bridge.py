@@ -128,3 +128,20 @@ def test_only_the_api_module_imports_libsumo_or_traci():
     assert len(_sumo_api_uses(api)) >= 3  # the check sees the api module's own uses
     others = [u for p in sorted(package.rglob("*.py")) if p != api for u in _sumo_api_uses(p)]
     assert others == []
+
+
+def test_safe_speed_stops_within_the_gap():
+    # Krauss's safe speed: drive tau at v, then brake at b; with a leader that brakes as
+    # hard from v_l, the gap is never used up (checked by integrating both stops)
+    from rect_platoon.sumo_bridge.route import safe_speed
+
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        gap, vl = rng.uniform(0, 60), rng.uniform(0, 20)
+        tau, b = rng.uniform(0.05, 1.5), rng.uniform(1.0, 9.0)
+        v = float(safe_speed(gap, vl, tau, b))
+        own = v * tau + v * v / (2 * b)
+        leader = vl * vl / (2 * b)
+        assert own <= gap + leader + 1e-9
+        assert abs(own - (gap + leader)) < 1e-6  # the largest such speed
+    assert float(safe_speed(0.0, 0.0, 0.1, 4.5)) == 0.0

@@ -315,3 +315,36 @@ def test_car_compare_script_runs(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "bicycle" in r.stdout and "holonomic" in r.stdout
     assert (tmp_path / "car_compare.csv").exists()
+
+
+def _pedestrian_passing(keep_lane: bool):
+    """A car standing on its (standing) reference at the origin, heading +x; a pedestrian
+    walks past its right side 0.35 m from it. Returns the car's poses."""
+    f = Formation("points", 1, points=((0.0, 0.0, 0.0),))
+    agents = Agents(
+        [4.5], [1.8], model="bicycle", reverse=False, keep_lane=keep_lane,
+        max_accel_mps2=2.6, max_decel_mps2=4.5,
+    )  # fmt: skip
+    c = FormationController(ControlParams(), agents, f)
+    q = np.array([[0.0, 0.0, 0.0]])
+    poses, t, dt = [q], 0.0, 0.1
+    for _ in range(100):
+        x = 6.0 - 1.3 * t  # walking at 1.3 m/s against the car's heading
+        person = Obstacles(circles=[[x, -0.9 - 0.35 - 0.3, 0.3]], circle_velocity=[[-1.3, 0.0]])
+        q, _, _ = c.step(t, q, dt, person)
+        t += dt
+        poses.append(q)
+    return np.concatenate(poses)
+
+
+def test_a_car_that_keeps_its_lane_is_not_pushed_out_of_it():
+    # without keep_lane the obstacle potential pushes the standing car away from the
+    # pedestrian, forwards and sideways (measured in SUMO's grid6: into the oncoming lane,
+    # where a SUMO car hit it); keeping its lane it stands (it may only be slowed)
+    free = _pedestrian_passing(keep_lane=False)
+    kept = _pedestrian_passing(keep_lane=True)
+    assert np.abs(free[:, 1]).max() > 0.05 or np.abs(free[:, 2]).max() > 0.02
+    # on its lane's line and heading; the push along it (forwards, once the pedestrian is
+    # behind) is allowed
+    assert np.abs(kept[:, 1]).max() < 1e-9 and np.abs(kept[:, 2]).max() < 1e-9
+    assert np.abs(kept[:, 0]).max() < 1.0

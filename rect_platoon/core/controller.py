@@ -551,6 +551,21 @@ class FormationController:
             )
             u[standing] = cmd.rho[car][standing, None] * twist + cmd.repulse[car][standing]
         self._parking[car] = state
+        keep = ag.keep_lane[car]
+        if keep.any():
+            # on a road (Agents.keep_lane): the potentials only slow the car, and it stays on
+            # its formation reference (an escape is not driven: it waits)
+            th = q[car][keep, 2]
+            e = np.column_stack([np.cos(th), np.sin(th)])
+            rep = cmd.repulse[car][keep]
+            along = (rep[:, :2] * e).sum(axis=1)
+            tracking = cmd.tracking[car][keep]
+            rate = np.where(tracking[:, None], cmd.q_ref_dot[car][keep], 0.0)
+            goal = self._law(
+                q[car][keep], cmd.q_formation[car][keep], rate, cmd.rho[car][keep],
+                np.zeros((int(keep.sum()), 3)),
+            )  # fmt: skip
+            u[keep] = goal + np.column_stack([along[:, None] * e, np.zeros(len(th))])
         # Choice: a car follows a moving slot forwards only (the case the law is proved for:
         # backwards, its heading is unstable), unless the collision or obstacle potentials
         # push it (or it yields): then it may back off. It reverses to park, and to back up

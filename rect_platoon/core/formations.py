@@ -411,7 +411,9 @@ class PathFormation:
         A slot with an ``axle_ahead_m`` a > 0 (a car's half wheelbase) has its rear axle on
         the path (at its lateral offset) and its centre a ahead of it along the path's
         heading: the reference then moves as a kinematic bicycle does (its rear axle along
-        the path, no slip), so that a car can follow it exactly."""
+        the path, without slip up to the heading's blend at the path's vertices: half a
+        vertex's turn on the line, more for a slot offset to the inside of a tight curve), so
+        that a car can follow it closely."""
         s, sdot = self.arcs_m(t)
         y = self.offsets[:, 1]
         a = self.axle_ahead_m

@@ -148,6 +148,11 @@ class Agents:
     ``wheelbase_m`` (default 0.6 of the length; NaN means the default), ``max_steer_rad``
     (default 35 degrees), ``max_accel_mps2`` and ``max_decel_mps2`` (default none) and
     ``reverse`` (may it drive backwards; default yes) are unused by holonomic agents.
+    ``keep_lane`` (car-like agents on a road; default no): the collision and obstacle
+    potentials only slow the car (their push along its heading), and Algorithm 1's escapes
+    are not driven: the car waits behind what is in its way, on its formation reference
+    (Choice: a car swerving round a pedestrian into the oncoming lane, where SUMO's traffic
+    does not see it, was hit there; measured on SUMO's grid6).
     """
 
     length_m: np.ndarray
@@ -163,6 +168,7 @@ class Agents:
     max_decel_mps2: np.ndarray = field(default=np.inf)
     reverse: np.ndarray = field(default=True)
     gear_change_s: np.ndarray = field(default=0.5)
+    keep_lane: np.ndarray = field(default=False)
 
     def __post_init__(self):
         n = np.asarray(self.length_m).size
@@ -198,9 +204,10 @@ class Agents:
                 f"got {self.model!r}"
             )
         object.__setattr__(self, "model", model)
-        rev = np.broadcast_to(np.asarray(self.reverse, dtype=bool), (n,)).copy()
-        rev.setflags(write=False)
-        object.__setattr__(self, "reverse", rev)
+        for name in ("reverse", "keep_lane"):
+            flag = np.broadcast_to(np.asarray(getattr(self, name), dtype=bool), (n,)).copy()
+            flag.setflags(write=False)
+            object.__setattr__(self, name, flag)
 
     @property
     def car(self) -> np.ndarray:

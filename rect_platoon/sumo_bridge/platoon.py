@@ -103,7 +103,8 @@ class Platoon(StepListener):
         the formation's, its speed and lane-change modes restored) to arrive.
     car_like : drive the vehicles as cars (the bicycle model of
         :mod:`rect_platoon.core.vehicle`: no slip, curvature within tan(35 deg) / wheelbase,
-        the vType's accel and decel, no reversing). The wheelbase is the vType's parameter
+        the vType's accel and decel, no reversing; on roads they keep their lane:
+        ``Agents.keep_lane``). The wheelbase is the vType's parameter
         ``wheelbase`` if it has one, else 2.7 m (at most 0.9 of the length). Default: on
         roads (``yield_on_road``), yes; off road, the paper's holonomic agents.
     log : called with each :class:`Event` (default: nothing).
@@ -426,6 +427,7 @@ class Platoon(StepListener):
                 max_accel_mps2=[self._accel[v] for v in self.ids],
                 max_decel_mps2=[self._decel[v] for v in self.ids],
                 reverse=False,
+                keep_lane=self.yield_on_road,
             )
         agents = Agents(
             length,
