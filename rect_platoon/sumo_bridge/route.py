@@ -29,11 +29,12 @@ DEFAULT_MAX_CURVATURE_1PM = float(np.tan(DEFAULT_MAX_STEER_RAD) / DEFAULT_WHEELB
 # tracking it with some lag still has steering to spare (measured: at the full limit the
 # inner car of two abreast through a right turn ran wide into the outer one's lane)
 PATH_CURVATURE_SHARE = 0.8
-PLAN_DECEL_SHARE = 0.8
+PLAN_DECEL_SHARE = 0.8  # Choice: a road reference brakes at this share of the vType's decel
 PRIORITY_STATES = "GMO"  # SUMO link states with priority: green, major, no signal (major)
 FOE_STARTING_M = 15.0  # a foe with priority standing this near its line is about to go
 FOE_WAITING_S = 3.0  # a foe that has stood this long inside the junction waits for us
 FOE_TIME_GAP_S = 1.0  # the gap a car on a minor link leaves before a foe (SUMO's jmTimegapMinor)
+OTHERS_DECEL_MPS2 = 4.5  # how hard another road user ahead is taken to brake (SUMO's default)
 # Choice: a car waiting at a junction stops with its front this far before the stop line, so
 # that SUMO maps it onto its approach lane, not into the junction (measured: at 0.5 m a car
 # that lagged its reference was mapped onto the internal lane, SUMO's own cars then waited
@@ -274,7 +275,9 @@ class YieldingReference:
       coming (:meth:`_foe_coming`); or when the junction could not be
       left: the lane after it has no room for the car (the back of its last vehicle, plus that
       vehicle's braking distance, is less than the car's length plus ``standstill_gap_m``
-      from the lane's start; a platoon member driving on does not count), a vehicle stands on
+      from the lane's start; a platoon member driving on does not count, but the car may not
+      enter where it would come to stand inside the junction behind the column ahead of it,
+      as far as the references know where that stops), a vehicle stands on
       the link's internal lanes, a person is on a crossing the link crosses, or a person about
       to step onto one would come within half a vehicle width plus 1 m of the route through
       the junction in the time the car needs to clear it. A waiting car stops
@@ -436,6 +439,7 @@ class YieldingReference:
                     leash_speed[k] = min(leash_speed[k], max(free_run, self.reform_min_speed_mps))
                     k = pred[k]
         v_new = np.zeros(len(slots))
+        stand_front = np.full(len(slots), np.inf)
         self.waiting = {}
         checked: dict[Link, str] = {}
         stopping: set = set()
@@ -458,6 +462,7 @@ class YieldingReference:
             if k >= 0:  # the platoon member ahead: its new speed is known, one step of reaction
                 g = centre[k] - L[k] / 2 - front[j] - self.standstill_gap_m
                 caps.append(safe_speed(g, v_new[k], dt, b))
+            waits_at = np.inf
             for _, base in f.links:
                 if not (front[j] - 0.01 < base.stop_m < front[j] + look):
                     continue
@@ -467,6 +472,11 @@ class YieldingReference:
                         conn, link, f, float(L.max()), float(W.max()), v[j], acc[j], own
                     )
                 why = checked[link]
+                if not why and k >= 0 and np.isfinite(stand_front[k]):
+                    # the column ahead: where this car would come to stand behind it
+                    behind = stand_front[k] - L[k] - self.standstill_gap_m
+                    if link.stop_m < behind and behind - L[j] < link.exit_m:
+                        why = "no room after the junction (the column ahead stops there)"
                 if not why:
                     continue
                 key = (int(slots[j]), link)
@@ -488,7 +498,22 @@ class YieldingReference:
                     caps.append(safe_speed(max(d_line - 0.25, 0.0), 0.0, dt, full))
                 stopping.add(key)
                 self.waiting[int(slots[j])] = why
+                waits_at = link.stop_m - STOP_LINE_MARGIN_M
                 break
+            # the farthest its front can come to stand, as far as it knows: behind what is in
+            # its lane (after that one's own braking), the slot ahead, a line it waits at, the
+            # end of the route
+            stand = [waits_at, f.length_m - 1.0]
+            if free[j] < look:
+                stand.append(
+                    s[j]
+                    + free[j]
+                    - self.standstill_gap_m
+                    + v_block[j] ** 2 / (2 * OTHERS_DECEL_MPS2)
+                )
+            if k >= 0:
+                stand.append(stand_front[k] - L[k] - self.standstill_gap_m)
+            stand_front[j] = min(stand)
             # arc speed along the route's line -> the slot's own speed along its offset line
             c = scale[j]
             v_safe = float(min(caps)) * c
