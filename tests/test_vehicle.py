@@ -344,7 +344,7 @@ def test_a_car_that_keeps_its_lane_is_not_pushed_out_of_it():
     free = _pedestrian_passing(keep_lane=False)
     kept = _pedestrian_passing(keep_lane=True)
     assert np.abs(free[:, 1]).max() > 0.05 or np.abs(free[:, 2]).max() > 0.02
-    # on its lane's line and heading; the push along it (forwards, once the pedestrian is
-    # behind) is allowed
+    # on its lane's line and heading, and not pushed on either (it may only be slowed: it
+    # stands, as its reference does)
     assert np.abs(kept[:, 1]).max() < 1e-9 and np.abs(kept[:, 2]).max() < 1e-9
-    assert np.abs(kept[:, 0]).max() < 1.0
+    assert np.abs(kept[:, 0]).max() < 1e-9

@@ -558,7 +558,7 @@ class FormationController:
             th = q[car][keep, 2]
             e = np.column_stack([np.cos(th), np.sin(th)])
             rep = cmd.repulse[car][keep]
-            along = (rep[:, :2] * e).sum(axis=1)
+            along = np.minimum((rep[:, :2] * e).sum(axis=1), 0.0)  # slows, never pushes on
             tracking = cmd.tracking[car][keep]
             rate = np.where(tracking[:, None], cmd.q_ref_dot[car][keep], 0.0)
             goal = self._law(

@@ -149,7 +149,8 @@ class Agents:
     (default 35 degrees), ``max_accel_mps2`` and ``max_decel_mps2`` (default none) and
     ``reverse`` (may it drive backwards; default yes) are unused by holonomic agents.
     ``keep_lane`` (car-like agents on a road; default no): the collision and obstacle
-    potentials only slow the car (their push along its heading), and Algorithm 1's escapes
+    potentials only slow the car (their push back along its heading; never sideways, never
+    on into what is ahead), and Algorithm 1's escapes
     are not driven: the car waits behind what is in its way, on its formation reference
     (Choice: a car swerving round a pedestrian into the oncoming lane, where SUMO's traffic
     does not see it, was hit there; measured on SUMO's grid6).

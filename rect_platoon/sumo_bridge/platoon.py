@@ -290,7 +290,7 @@ class Platoon(StepListener):
                 return
         obstacles = self._gather(present, q, t)
         if self.yield_on_road:
-            self._regulate_reference(t, dt, obstacles)
+            self._regulate_reference(t, dt, obstacles, q)
         cmd_q, substeps, first = self._control(t, q, dt, obstacles)
         self.substeps += substeps
         self.steps += 1
@@ -543,8 +543,11 @@ class Platoon(StepListener):
     def _least(self, name) -> float:
         return min(getattr(self, name)[v] for v in self.ids)
 
-    def _regulate_reference(self, t, dt, obstacles: Obstacles) -> None:
+    def _regulate_reference(self, t, dt, obstacles: Obstacles, q) -> None:
         """The road-following reference keeps the road rules (see yield_on_road)."""
+        ref, _ = self.formation.reference(t)
+        ref = ref[np.asarray(self.slots)]
+        lag = (ref[:, 0] - q[:, 0]) * np.cos(ref[:, 2]) + (ref[:, 1] - q[:, 1]) * np.sin(ref[:, 2])
         events = self.road.regulate(
             self.conn,
             t,
@@ -558,6 +561,7 @@ class Platoon(StepListener):
             self.controller.agents.max_speed_mps,
             [self._speed_at_pick_up[v] for v in self.ids],
             self._controlled,
+            lag,
         )
         for slot, what in events:
             self._event(t, self.ids[self.slots.index(slot)], what)

@@ -34,6 +34,7 @@ PRIORITY_STATES = "GMO"  # SUMO link states with priority: green, major, no sign
 FOE_STARTING_M = 15.0  # a foe with priority standing this near its line is about to go
 FOE_WAITING_S = 3.0  # a foe that has stood this long inside the junction waits for us
 FOE_TIME_GAP_S = 1.0  # the gap a car on a minor link leaves before a foe (SUMO's jmTimegapMinor)
+HELD_BACK_M = 0.5  # a car this far behind its reference is held back (by what it avoids)
 OTHERS_DECEL_MPS2 = 4.5  # how hard another road user ahead is taken to brake (SUMO's default)
 # Choice: a car waiting at a junction stops with its front this far before the stop line, so
 # that SUMO maps it onto its approach lane, not into the junction (measured: at 0.5 m a car
@@ -365,13 +366,16 @@ class YieldingReference:
         max_speed_mps,
         speed_now_mps=None,
         own=frozenset(),
+        lag_m=None,
     ) -> list[tuple[int, str]]:
         """Set each slot's reference speed from time t on (see the class). ``slots`` are the
         controlled slots; the other arguments are per controlled slot. A slot's reference
         starts at ``speed_now_mps`` (its vehicle's speed when it was picked up; default the
         formation's speed). ``own``: the platoon's vehicle IDs (a member driving on does not
-        take the room after a junction). Returns the splits and re-joins of this step as
-        (slot, what)."""
+        take the room after a junction). ``lag_m``: how far each car is behind its reference
+        along the road (a car held back by something its reference does not wait for: the
+        slot behind keeps its distance to the car, not to the reference). Returns the splits
+        and re-joins of this step as (slot, what)."""
         f = self.formation
         slots = np.asarray(slots, dtype=int)
         L, W = np.asarray(length_m, float), np.asarray(width_m, float)
@@ -403,6 +407,9 @@ class YieldingReference:
         # the centre is ``axle_ahead_m`` ahead of a slot's arc (a car's rear axle on the path)
         centre = s + getattr(f, "axle_ahead_m", np.zeros(f.n))[slots]
         front = centre + L / 2
+        # where each car is (behind its reference by its lag), for the slot behind it
+        lag = np.zeros(len(slots)) if lag_m is None else np.maximum(np.asarray(lag_m, float), 0)
+        car_back = centre - lag - L / 2
         limit = self.speed_limit(s)
         # a slot y to the left of the route's line moves (1 - y kappa) times the line's arc
         # speed: in a turn the outer slot's reference drives faster, within its own limits
@@ -462,6 +469,9 @@ class YieldingReference:
             if k >= 0:  # the platoon member ahead: its new speed is known, one step of reaction
                 g = centre[k] - L[k] / 2 - front[j] - self.standstill_gap_m
                 caps.append(safe_speed(g, v_new[k], dt, b))
+                if lag[k] > HELD_BACK_M:  # its car is held back: keep clear of the car, as of
+                    g = car_back[k] - front[j] - self.standstill_gap_m  # one standing there
+                    caps.append(safe_speed(g, 0.0, dt, b))
             waits_at = np.inf
             for _, base in f.links:
                 if not (front[j] - 0.01 < base.stop_m < front[j] + look):
@@ -512,7 +522,7 @@ class YieldingReference:
                     + v_block[j] ** 2 / (2 * OTHERS_DECEL_MPS2)
                 )
             if k >= 0:
-                stand.append(stand_front[k] - L[k] - self.standstill_gap_m)
+                stand.append(min(stand_front[k] - L[k], car_back[k]) - self.standstill_gap_m)
             stand_front[j] = min(stand)
             # arc speed along the route's line -> the slot's own speed along its offset line
             c = scale[j]
