@@ -29,6 +29,7 @@ from .route import DEFAULT_WHEELBASE_M, YieldingReference, net_file
 OWNER_PARAMETER = "rect_platoon.platoon"  # a controlled vehicle's SUMO parameter: its platoon
 # a SUMO collision between rectangles farther apart than this is an artefact of its lane model
 LANE_ONLY_GAP_M = 0.05
+HAND_BACK_SPEED_MPS = 3.0  # at the end of the route, behind a car handed back (see _hand_back)
 
 
 # ----- the plug-in --------------------------------------------------------------------------------
@@ -189,6 +190,7 @@ class Platoon(StepListener):
         self.handed_back: list[str] = []
         self._slot_of: dict[str, int] = {}
         self._read_q: tuple[list[str], np.ndarray] = ([], np.zeros((0, 3)))
+        self._prev_read: tuple[list[str], np.ndarray] = ([], np.zeros((0, 3)))
 
         self.ids: list[str] = []  # controlled now, in slot order
         self._controlled: set[str] = set()
@@ -282,7 +284,7 @@ class Platoon(StepListener):
         if self.yield_on_road:
             read = (list(self.ids), q)
             self._hand_back(t, q, dt)
-            self._read_q = read
+            self._prev_read, self._read_q = self._read_q, read
             if len(self.ids) < len(read[0]):
                 q = q[[read[0].index(v) for v in self.ids]]
             if not self.ids:
@@ -548,6 +550,13 @@ class Platoon(StepListener):
         ref, _ = self.formation.reference(t)
         ref = ref[np.asarray(self.slots)]
         lag = (ref[:, 0] - q[:, 0]) * np.cos(ref[:, 2]) + (ref[:, 1] - q[:, 1]) * np.sin(ref[:, 2])
+        before_ids, before_q = self._prev_read  # the cars' speeds over the last step
+        speed = [
+            np.hypot(*(q[k, :2] - before_q[before_ids.index(v), :2])) / dt
+            if v in before_ids and dt > 0
+            else 0.0
+            for k, v in enumerate(self.ids)
+        ]
         events = self.road.regulate(
             self.conn,
             t,
@@ -562,15 +571,18 @@ class Platoon(StepListener):
             [self._speed_at_pick_up[v] for v in self.ids],
             self._controlled,
             lag,
+            speed,
         )
         for slot, what in events:
             self._event(t, self.ids[self.slots.index(slot)], what)
 
     def _hand_back(self, t, q, dt) -> None:
-        """At the end of the route: each car standing, with no controlled car ahead of it in
-        its column, goes back to SUMO (its route the rest of the formation's from the edge it
-        is on, SUMO's default speed and lane-change modes) to arrive. A car inside a junction
-        waits until it is on a road."""
+        """At the end of the route each car goes back to SUMO (its route the rest of the
+        formation's from the edge it is on, SUMO's default speed and lane-change modes) to
+        arrive: the foremost of a column once it stands at the end, each car behind a car
+        handed back once its reference is slower than :data:`HAND_BACK_SPEED_MPS` (SUMO's
+        driver then follows the car ahead as it does any). A car inside a junction waits until
+        it is on a road."""
         f = self.formation
         edges = [lane.rpartition("_")[0] for _, lane, _ in f.lanes if not lane.startswith(":")]
         if not edges:
@@ -578,23 +590,25 @@ class Platoon(StepListener):
         s, v = f.arcs_m(t)
         before_ids, before_q = self._read_q  # the poses read a step ago
         handed_slots = [self._slot_of[h] for h in self.handed_back]
+        still = set(self.slots)
         done = []
-        for k, vid in enumerate(self.ids):
-            slot = self.slots[k]
+        for k in np.argsort([-f.offsets[slot, 0] for slot in self.slots], kind="stable"):
+            vid, slot = self.ids[k], self.slots[k]
             x, y = f.offsets[slot, :2]
             in_column = lambda other: (  # noqa: E731
                 f.offsets[other, 0] > x and abs(f.offsets[other, 1] - y) < self.width_m[k]
             )
-            if any(in_column(other) for other in self.slots):
+            if any(in_column(other) for other in still):
                 continue  # a controlled car ahead of it: it goes first
-            front = s[slot] + getattr(f, "axle_ahead_m", np.zeros(f.n))[slot] + self.length_m[k] / 2
-            at_end = f.length_m - front < 1.5
-            if not (at_end or any(in_column(h) for h in handed_slots)) or v[slot] > 0.05:
-                continue
-            if vid not in before_ids:
-                continue
-            if np.hypot(*(q[k, :2] - before_q[before_ids.index(vid), :2])) > 0.3 * dt:
-                continue  # still moving
+            if any(in_column(h) for h in handed_slots):
+                if v[slot] > HAND_BACK_SPEED_MPS:
+                    continue
+            else:
+                front = s[slot] + f.axle_ahead_m[slot] + self.length_m[k] / 2
+                if f.length_m - front > 1.5 or v[slot] > 0.05 or vid not in before_ids:
+                    continue
+                if np.hypot(*(q[k, :2] - before_q[before_ids.index(vid), :2])) > 0.3 * dt:
+                    continue  # still moving
             road = self.conn.vehicle.getRoadID(vid)
             if road not in edges:
                 continue  # in a junction (or off the road): not yet
@@ -605,6 +619,8 @@ class Platoon(StepListener):
             if self._subscribe:
                 conn.vehicle.unsubscribe(vid)
             done.append(vid)
+            still.discard(slot)
+            handed_slots.append(slot)
         for vid in done:
             self._slot_of[vid] = self.slots[self.ids.index(vid)]
             self.handed_back.append(vid)

@@ -367,6 +367,7 @@ class YieldingReference:
         speed_now_mps=None,
         own=frozenset(),
         lag_m=None,
+        car_speed_mps=None,
     ) -> list[tuple[int, str]]:
         """Set each slot's reference speed from time t on (see the class). ``slots`` are the
         controlled slots; the other arguments are per controlled slot. A slot's reference
@@ -374,8 +375,9 @@ class YieldingReference:
         formation's speed). ``own``: the platoon's vehicle IDs (a member driving on does not
         take the room after a junction). ``lag_m``: how far each car is behind its reference
         along the road (a car held back by something its reference does not wait for: the
-        slot behind keeps its distance to the car, not to the reference). Returns the splits
-        and re-joins of this step as (slot, what)."""
+        slot behind keeps its distance to the car, not to the reference), ``car_speed_mps``
+        each car's speed (default: its reference's). Returns the splits and re-joins of this
+        step as (slot, what)."""
         f = self.formation
         slots = np.asarray(slots, dtype=int)
         L, W = np.asarray(length_m, float), np.asarray(width_m, float)
@@ -410,6 +412,7 @@ class YieldingReference:
         # where each car is (behind its reference by its lag), for the slot behind it
         lag = np.zeros(len(slots)) if lag_m is None else np.maximum(np.asarray(lag_m, float), 0)
         car_back = centre - lag - L / 2
+        car_v = v.copy() if car_speed_mps is None else np.asarray(car_speed_mps, float)
         limit = self.speed_limit(s)
         # a slot y to the left of the route's line moves (1 - y kappa) times the line's arc
         # speed: in a turn the outer slot's reference drives faster, within its own limits
@@ -469,9 +472,9 @@ class YieldingReference:
             if k >= 0:  # the platoon member ahead: its new speed is known, one step of reaction
                 g = centre[k] - L[k] / 2 - front[j] - self.standstill_gap_m
                 caps.append(safe_speed(g, v_new[k], dt, b))
-                if lag[k] > HELD_BACK_M:  # its car is held back: keep clear of the car, as of
-                    g = car_back[k] - front[j] - self.standstill_gap_m  # one standing there
-                    caps.append(safe_speed(g, 0.0, dt, b))
+                if lag[k] > HELD_BACK_M:  # its car is held back: keep clear of the car too
+                    g = car_back[k] - front[j] - self.standstill_gap_m
+                    caps.append(safe_speed(g, car_v[k], dt, b))
             waits_at = np.inf
             for _, base in f.links:
                 if not (front[j] - 0.01 < base.stop_m < front[j] + look):
@@ -522,7 +525,10 @@ class YieldingReference:
                     + v_block[j] ** 2 / (2 * OTHERS_DECEL_MPS2)
                 )
             if k >= 0:
-                stand.append(min(stand_front[k] - L[k], car_back[k]) - self.standstill_gap_m)
+                behind = stand_front[k] - L[k]
+                if lag[k] > HELD_BACK_M:  # its car is held back where it is
+                    behind = min(behind, car_back[k])
+                stand.append(behind - self.standstill_gap_m)
             stand_front[j] = min(stand)
             # arc speed along the route's line -> the slot's own speed along its offset line
             c = scale[j]
