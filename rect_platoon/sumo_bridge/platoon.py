@@ -89,19 +89,16 @@ class Platoon(StepListener):
         (``person.getIDList`` and a getter per person and value); the obstacles are the same
         (see :class:`~rect_platoon.sumo_bridge.obstacles.Surroundings`).
     yield_on_road : for a road-following formation (one with ``set_speed``, a
-        :class:`PathFormation`): the reference drives like a car. Choice (the paper's
-        reference ignores what is ahead): each step its speed is the largest, up to the
-        formation's speed, that keeps every slot's reference ``standstill_gap_m`` plus half a
-        vehicle length behind the first obstacle in its lane within ``headway_s`` (a vehicle,
-        a pedestrian on a crossing, anything within half a vehicle width plus
-        ``lane_margin_m`` of the lane's line), and it speeds up at most at the vehicles' vType
-        accel. So a platoon queues behind slower traffic and waits for crossing pedestrians
-        instead of going round them through the oncoming lane, and Algorithm 1 is left with
-        what does stand in the way. The full rules (per car: junctions entered only when they
-        can be left, each car its own signal, split and re-form, the end of the route) are
-        :class:`~rect_platoon.sumo_bridge.route.YieldingReference`'s. At the end of the
-        route each car, once standing, is handed back to SUMO (its route set to the rest of
-        the formation's, its speed and lane-change modes restored) to arrive.
+        :class:`PathFormation`): every slot's reference drives along the route as a car
+        (Choice: the paper's reference ignores what is ahead), keeping the road rules of
+        :class:`~rect_platoon.sumo_bridge.route.YieldingReference`: its place in the column,
+        a safe speed behind what is in its lane (``headway_s``, ``standstill_gap_m``, anything
+        within half a vehicle width plus ``lane_margin_m`` of its line), junctions entered
+        only when its own link lets it and it can leave them, split and re-form, and a stop
+        before the end of the route, where each car is then handed back to SUMO (its route
+        set to the rest of the formation's, its speed and lane-change modes restored) to
+        arrive. So a platoon queues behind slower traffic and waits for crossing pedestrians
+        instead of going round them through the oncoming lane.
     car_like : drive the vehicles as cars (the bicycle model of
         :mod:`rect_platoon.core.vehicle`: no slip, curvature within tan(35 deg) / wheelbase,
         the vType's accel and decel, no reversing; on roads they keep their lane:
