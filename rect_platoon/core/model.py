@@ -148,12 +148,11 @@ class Agents:
     ``wheelbase_m`` (default 0.6 of the length; NaN means the default), ``max_steer_rad``
     (default 35 degrees), ``max_accel_mps2`` and ``max_decel_mps2`` (default none) and
     ``reverse`` (may it drive backwards; default yes) are unused by holonomic agents.
-    ``keep_lane`` (car-like agents on a road; default no): the collision and obstacle
-    potentials only slow the car (their push back along its heading; never sideways, never
-    on into what is ahead), and Algorithm 1's escapes
-    are not driven: the car waits behind what is in its way, on its formation reference
-    (Choice: a car swerving round a pedestrian into the oncoming lane, where SUMO's traffic
-    does not see it, was hit there; measured on SUMO's grid6).
+    ``keep_lane`` (car-like agents on a road; default no): the collision and obstacle potentials
+    only slow the car (their push back along its heading; never sideways, never on into what is
+    ahead), and Algorithm 1's escapes are not driven: the car waits behind what is in its way,
+    on its formation reference (Choice: a car swerving round a pedestrian into the oncoming
+    lane, where SUMO's traffic does not see it, was hit there; measured on SUMO's grid6).
     """
 
     length_m: np.ndarray
