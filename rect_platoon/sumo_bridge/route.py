@@ -270,23 +270,22 @@ class YieldingReference:
       Krauss's safe speed (:func:`safe_speed`) with ``headway_s`` of reaction, at the
       vehicle's decel, ``standstill_gap_m`` behind it; behind the slot ahead (a platoon member
       whose reference it knows) with one step of reaction instead;
-    * stops at a junction's stop line when it may not enter. Each slot asks about its own
-      lane's link (:meth:`Link.for_offset`). It may not enter when the link shows red, yellow
-      or red-yellow; when it is a minor link (``g``, ``m``, ``o``, ``s``, ``=``) and a foe is
-      coming (:meth:`_foe_coming`); or when the junction could not be
-      left: the lane after it has no room for the car (the back of its last vehicle, plus that
-      vehicle's braking distance, is less than the car's length plus ``standstill_gap_m``
-      from the lane's start; a platoon member driving on does not count, but the car may not
-      enter where it would come to stand inside the junction behind the column ahead of it,
-      as far as the references know where that stops), a vehicle stands on
-      the link's internal lanes, a person is on a crossing the link crosses, or a person about
-      to step onto one would come within half a vehicle width plus 1 m of the route through
-      the junction in the time the car needs to clear it. A waiting car stops
-      :data:`STOP_LINE_MARGIN_M` before the line. When a signal changes, a slot that could stop
-      before the line only beyond its vType decel goes on (the yellow dilemma, as SUMO's
-      drivers do); one already stopping, or waiting for anything else, stops unless that takes
-      more than twice its decel. So the slots behind a changing signal wait at the line while
-      those past it go on;
+    * stops at a junction's stop line when it may not enter. Each slot asks about its own lane's
+      link (:meth:`Link.for_offset`). It may not enter when the link shows red, yellow or
+      red-yellow; when it is a minor link (``g``, ``m``, ``o``, ``s``, ``=``) and a foe is coming
+      (:meth:`_foe_coming`); or when the junction could not be left: the lane after it has no room
+      for the car (the back of its last vehicle, plus that vehicle's braking distance, is less than
+      the car's length plus ``standstill_gap_m`` from the lane's start, or a person walks on it
+      there; a platoon member driving on does not count, but the car may not enter where it would
+      come to stand inside the junction behind the column ahead of it, as far as the references know
+      where that stops), a vehicle stands on the link's internal lanes, a person is on a crossing
+      the link crosses, or a person about to step onto one would come within half a vehicle width
+      plus 1 m of the route through the junction in the time the car needs to clear it. A waiting
+      car stops :data:`STOP_LINE_MARGIN_M` before the line. When a signal changes, a slot that could
+      stop before the line only beyond its vType decel goes on (the yellow dilemma, as SUMO's
+      drivers do); one already stopping, or waiting for anything else, stops unless that takes more
+      than twice its decel. So the slots behind a changing signal wait at the line while those past
+      it go on;
     * stops before the end of the route (the front 1 m short of the last lane's end);
     * is reached from the current speed within the vehicle's accel and
       :data:`PLAN_DECEL_SHARE` of its decel (the car, which lags its reference a little,
@@ -602,6 +601,11 @@ class YieldingReference:
                 room = min(room, back + sp * sp / (2 * conn.vehicle.getDecel(vid)))
             if room < need:
                 return "no room after the junction"
+            edge = link.to_lane.rpartition("_")[0]
+            for p in conn.edge.getLastStepPersonIDs(edge):  # one walking on the road itself
+                if conn.person.getLaneID(p) == link.to_lane:
+                    if conn.person.getLanePosition(p) < need + self.standstill_gap_m:
+                        return "a person on the road after the junction"
             for via in link.vias:
                 for vid in conn.lane.getLastStepVehicleIDs(via):
                     if vid not in own and conn.vehicle.getSpeed(vid) < 1.0:
