@@ -178,11 +178,13 @@ def smooth_path(points, max_curvature_1pm: float, step_m: float = 0.5, max_round
     """The polyline resampled every ``step_m`` and smoothed until its curvature is at most
     ``max_curvature_1pm`` (a car's tightest turn) everywhere.
 
-    Choice: local Laplacian smoothing. Each round moves every vertex whose curvature is over the
-    limit half-way to the midpoint of its neighbours; the ends stay. A kink becomes a curve of the
-    allowed radius that cuts the corner (a lane shift of 3.3 m over 3 m of road becomes an S of
-    about 9 m); where the path already turns within the limit it is left as it is (resampled).
-    Returns the (m, 2) smoothed polyline.
+    Choice: local Laplacian smoothing. Each round moves every vertex whose curvature is over
+    the limit half-way to the midpoint of its neighbours; the ends stay. A kink becomes a curve
+    of the allowed radius that cuts the corner (a lane shift of 3.3 m over 3 m of road becomes
+    an S of about 9 m); where the path already turns within the limit it is left as it is
+    (resampled). A hairpin tighter than the limit (a turnaround at a network's fringe) cannot
+    be smoothed so, the smoothing only shrinks it: once 200 rounds take less than 1 % off the
+    path's total excess curvature, it is left as it is then. Returns the (m, 2) polyline.
     """
     p = np.asarray(points, dtype=float).reshape(-1, 2)
     seg = np.hypot(*np.diff(p, axis=0).T)
@@ -194,10 +196,17 @@ def smooth_path(points, max_curvature_1pm: float, step_m: float = 0.5, max_round
     s = np.linspace(0.0, arc[-1], m)
     p = np.column_stack([np.interp(s, arc, p[:, 0]), np.interp(s, arc, p[:, 1])])
     limit = 0.98 * max_curvature_1pm  # a margin for the resampling of the result
-    for _ in range(max_rounds):
-        over = path_curvature(p) > limit
+    worst = np.inf
+    for k in range(max_rounds):
+        kappa = path_curvature(p)
+        over = kappa > limit
         if not over.any():
             break
+        if k % 200 == 0:  # a hairpin tighter than the limit only shrinks: stop trying
+            excess = float(np.sum(kappa[over] - limit))
+            if excess > 0.99 * worst:
+                break
+            worst = excess
         mid = 0.5 * (p[:-2] + p[2:])
         p[1:-1][over] += 0.5 * (mid[over] - p[1:-1][over])
     return p
