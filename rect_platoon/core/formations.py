@@ -375,22 +375,28 @@ class PathFormation:
             np.zeros((len(rects), 2)) if rect_velocity is None else np.asarray(rect_velocity),
             np.zeros((len(circles), 2)) if circle_velocity is None else np.asarray(circle_velocity),
         ]
-        first = np.full(len(s_slot), len(ahead))
+        # every obstacle against every slot's lane samples at once: (obstacles, slots, samples)
+        rect_d = point_rect(px[None], py[None], *rects.T[:, :, None, None]).dist
+        circle_d = np.hypot(
+            px[None] - circles[:, 0, None, None], py[None] - circles[:, 1, None, None]
+        )
+        dist = np.concatenate(
+            [rect_d.reshape(-1, *px.shape), (circle_d - circles[:, 2, None, None])]
+        )
+        centres = np.concatenate([rects[:, :2], circles[:, :2]])
+        velocity = np.concatenate(vel)
+        ahead_of = ((centres[:, None, :] - ref[None, :, :2]) * fwd[None]).sum(axis=2) > 0
+        blocked = (dist < half_width_m) & ahead_of[:, :, None]
+        k = np.where(
+            blocked.any(axis=2), np.argmax(blocked, axis=2), len(ahead)
+        )  # (obstacles, slots)
+        first = k.min(axis=0, initial=len(ahead))
         speed = np.zeros(len(s_slot))
-        rows = [(r, point_rect(px, py, *r).dist) for r in rects]
-        rows += [(cc, np.hypot(px - cc[0], py - cc[1]) - cc[2]) for cc in circles]
-        for (row, dist), v in zip(rows, [*vel[0], *vel[1]]):
-            ahead_of = ((row[:2] - ref[:, :2]) * fwd).sum(axis=1) > 0
-            blocked = (dist < half_width_m) & ahead_of[:, None]
-            k = np.where(blocked.any(axis=1), np.argmax(blocked, axis=1), len(ahead))
-            closer = k < first
-            if closer.any():
-                kk = np.minimum(k, len(ahead) - 1)
-                along = v[0] * np.cos(h[np.arange(len(kk)), kk]) + v[1] * np.sin(
-                    h[np.arange(len(kk)), kk]
-                )
-                speed = np.where(closer, along, speed)
-                first = np.where(closer, k, first)
+        if len(centres):
+            who = np.argmin(k, axis=0)  # the first blocker of each slot (the lowest index on ties)
+            at = np.minimum(first, len(ahead) - 1)
+            hh = h[np.arange(len(s_slot)), at]
+            speed = velocity[who, 0] * np.cos(hh) + velocity[who, 1] * np.sin(hh)
         free = np.where(first < len(ahead), first * step_m, lookahead_m)
         return free, np.where(first < len(ahead), speed, 0.0)
 
