@@ -30,6 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 NETS = ROOT / "sumo_nets" / "rules"
 CROSS = NETS / "cross.net.xml"
 SHIFT = NETS / "shift.net.xml"
+YIELD = NETS / "yield.net.xml"
 
 CARS = ("car.0", "car.1", "car.2", "car.3")
 VTYPE = "rules_car"
@@ -804,6 +805,56 @@ def check_double_parked(rec) -> list[Check]:
     return out
 
 
+# (g) giving way on a minor road -------------------------------------------------------------
+STREAM_UNTIL_S = 24.0  # major-road cars depart every STREAM_EVERY_S until then
+STREAM_EVERY_S = 3.0
+
+
+def yield_scenario():
+    """The column crosses a major road (W-E, priority) from the minor one (S2C -> C2N, links
+    'm') while SUMO's own cars stream along the major road, one every 3 s at 13.89 m/s, for
+    24 s; then the road is free."""
+
+    def setup(conn):
+        conn.route.add("major_route", ["W2C", "C2E"])
+        t = 0.0
+        while t < STREAM_UNTIL_S:
+            conn.vehicle.add(f"major.{int(t * 10)}", "major_route", depart=str(t),
+                             departSpeed="max", departPos="0")  # fmt: skip
+            t += STREAM_EVERY_S
+
+    def hook(conn, rec, k):
+        worst = rec.marks.setdefault("major_accel", [])
+        acc = [conn.vehicle.getAcceleration(v) for v in conn.vehicle.getIDList()
+               if v.startswith("major.")]  # fmt: skip
+        worst.append(min(acc, default=0.0))
+        inside = rec.marks.setdefault("major_inside", [])
+        shape = rec.junction_shapes[0]
+        inside.append(any(
+            shape.contains(shapely.Point(*conn.vehicle.getPosition(v)))
+            for v in conn.vehicle.getIDList() if v.startswith("major.")
+        ))  # fmt: skip
+
+    return Scenario("yield", YIELD, ("S2C", "C2N"), 0, (100, 90, 80, 70), 50.0,
+                    setup=setup, hook=hook)  # fmt: skip
+
+
+def check_yield(rec) -> list[Check]:
+    out = common_checks(rec)
+    a = rec.arrays()
+    major_inside = np.asarray(rec.marks.get("major_inside", []), dtype=bool)
+    n = min(len(major_inside), len(a["inside"]))
+    together = a["inside"][:n].any(axis=1) & major_inside[:n]
+    out.append(Check("no car is inside the junction while a major-road car is",
+                     not together.any(), f"{together.sum()} steps together"))  # fmt: skip
+    accel = np.asarray(rec.marks.get("major_accel", [0.0]))
+    out.append(Check("no major-road car brakes harder than its decel (4.5) for the column",
+                     accel.min() >= -4.5, f"hardest {-accel.min():.2f} m/s2"))  # fmt: skip
+    out.append(no_standing_check(rec))
+    out.append(across(rec, rec.links[0], "all four across once the major road is free"))
+    return out
+
+
 RULES = {
     "yellow": (yellow_scenario, check_yellow),
     "pedestrians": (pedestrian_scenario, check_pedestrians),
@@ -811,6 +862,7 @@ RULES = {
     "end": (end_scenario, check_end),
     "shift": (shift_scenario, check_shift),
     "double_parked": (double_parked_scenario, check_double_parked),
+    "yield": (yield_scenario, check_yield),
 }
 
 

@@ -69,6 +69,15 @@ def test_double_parked_car(tmp_path):
 
 # which checks SUMO 1.28's own drivers fail (seed 42), and why: see the module docstring of
 # road_probe and sumo_nets/README.md ("rules")
+def test_giving_way_on_a_minor_road(tmp_path):
+    """The column crosses a major road from a minor one while SUMO's cars stream along it (one
+    every 3 s at 13.89 m/s for 24 s): no car is inside the junction while a major-road car is,
+    none makes one brake harder than its decel, none stands inside, and all four are across
+    once the road is free. (Measured without the gap acceptance, ``_foe_coming`` always
+    False: 11 steps together in the junction and a major-road car braking at 4.5 m/s2.)"""
+    _assert_rules("yield", tmp_path)
+
+
 SUMO_FAILS = {
     # SUMO's leader drives on at 8 m/s and arrives; its followers do not re-form a column
     "yellow": {"a column again at the end (gaps within 5 m of the spacing)"},
@@ -83,6 +92,9 @@ SUMO_FAILS = {
     # SUMO turns its cars to the lane's angle (the kink) and changes lanes by a sideways jump
     "shift": {"rear-axle slip <= 5 deg above 0.5 m/s"},
     "double_parked": {"rear-axle slip <= 5 deg above 0.5 m/s"},
+    # SUMO's own minor-road driver accepts a shorter gap: it enters while a major-road car is
+    # still in the junction box (0.6 s)
+    "yield": {"no car is inside the junction while a major-road car is"},
 }
 
 
