@@ -352,11 +352,12 @@ class PathFormation:
         rect_velocity=None,
         circle_velocity=None,
         step_m=0.5,
+        ref=None,
     ):
         """The first thing in each slot's lane (see :meth:`clear_distance_m`): (n,) distances
         along the path to it (``lookahead_m`` where nothing blocks) and its velocity's
         component along the path there (0 where nothing blocks, or its velocity is not
-        given)."""
+        given). ``ref``: the slots' reference poses at t, if the caller has them already."""
         s_slot, _ = self.arcs_m(t)
         ahead = np.arange(step_m, lookahead_m + step_m / 2, step_m)
         s = s_slot[:, None] + ahead[None, :]  # (n, m)
@@ -367,7 +368,8 @@ class PathFormation:
         py = c[..., 1] + y * np.cos(h)
         # only what is ahead of a slot's reference blocks it: a vehicle beside or behind it
         # (queued behind the platoon, waiting in the junction it turns through) does not
-        ref, _ = self.reference(t)
+        if ref is None:
+            ref, _ = self.reference(t)
         fwd = np.stack([np.cos(ref[:, 2]), np.sin(ref[:, 2])], axis=-1)
         rects = np.asarray(rects, dtype=float).reshape(-1, 5)
         circles = np.asarray(circles, dtype=float).reshape(-1, 3)

@@ -544,9 +544,6 @@ class Platoon(StepListener):
 
     def _regulate_reference(self, t, dt, obstacles: Obstacles, q) -> None:
         """The road-following reference keeps the road rules (see yield_on_road)."""
-        ref, _ = self.formation.reference(t)
-        ref = ref[np.asarray(self.slots)]
-        lag = (ref[:, 0] - q[:, 0]) * np.cos(ref[:, 2]) + (ref[:, 1] - q[:, 1]) * np.sin(ref[:, 2])
         before_ids, before_q = self._prev_read  # the cars' speeds over the last step
         speed = [
             np.hypot(*(q[k, :2] - before_q[before_ids.index(v), :2])) / dt
@@ -567,7 +564,7 @@ class Platoon(StepListener):
             self.controller.agents.max_speed_mps,
             [self._speed_at_pick_up[v] for v in self.ids],
             self._controlled,
-            lag,
+            q,
             speed,
         )
         for slot, what in events:

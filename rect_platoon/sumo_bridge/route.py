@@ -113,23 +113,21 @@ def _route_geometry(conn, edges, lane_index: int = 0):
         want = f"{nxt}_{lane_index}"
         link = next((x for x in links if x[0] == want), links[0])
         stop_xy = points[-1]
-        vias = []
-        via = link[4]
-        while via:  # internal lanes, possibly several in a row
-            vias.append(via)
+        vias = _via_chain(conn, link[4])
+        for via in vias:
             shape = conn.lane.getShape(via)
             lanes.append((shape[0], via))
             points += shape
-            inner = conn.lane.getLinks(via)
-            via = inner[0][4] if inner else ""
         links_taken.append(
-            (stop_xy, points[-1], lane, link[0], tuple(vias), _beside(conn, edge, lane, nxt))
+            (stop_xy, points[-1], lane, link[0], vias, _beside(conn, edge, lane, nxt))
         )
         lane = link[0]
     return np.asarray(points, dtype=float), links_taken, lanes
 
 
 def _via_chain(conn, via) -> tuple[str, ...]:
+    """The internal lanes of a connection through a junction, from its first (``via``) on:
+    possibly several in a row."""
     out = []
     while via:
         out.append(via)
@@ -215,19 +213,12 @@ def net_file(conn) -> str | None:
     return str(Path(value).resolve()) if value else None
 
 
-def link_info(conn, link: Link) -> tuple[str, bool]:
-    """The junction link's signal state now ("" if SUMO has none) and whether SUMO would let
-    a vehicle arriving now pass (``lane.getLinks``' isOpen: its signal, and for a minor link
-    its gap to the foes SUMO sees approaching)."""
-    for x in conn.lane.getLinks(link.from_lane):
-        if x[0] == link.to_lane and (not link.vias or x[4] == link.vias[0]):
-            return x[5], bool(x[2])
-    return "", True
-
-
 def link_state(conn, link: Link) -> str:
     """The signal state of the junction link now ("" if none)."""
-    return link_info(conn, link)[0]
+    for x in conn.lane.getLinks(link.from_lane):
+        if x[0] == link.to_lane and (not link.vias or x[4] == link.vias[0]):
+            return x[5]
+    return ""
 
 
 def safe_speed(gap_m, leader_speed_mps, reaction_s, decel_mps2):
@@ -365,18 +356,18 @@ class YieldingReference:
         max_speed_mps,
         speed_now_mps=None,
         own=frozenset(),
-        lag_m=None,
+        car_q=None,
         car_speed_mps=None,
     ) -> list[tuple[int, str]]:
         """Set each slot's reference speed from time t on (see the class). ``slots`` are the
         controlled slots; the other arguments are per controlled slot. A slot's reference
         starts at ``speed_now_mps`` (its vehicle's speed when it was picked up; default the
         formation's speed). ``own``: the platoon's vehicle IDs (a member driving on does not
-        take the room after a junction). ``lag_m``: how far each car is behind its reference
-        along the road (a car held back by something its reference does not wait for: the
-        slot behind keeps its distance to the car, not to the reference), ``car_speed_mps``
-        each car's speed (default: its reference's). Returns the splits and re-joins of this
-        step as (slot, what)."""
+        take the room after a junction). ``car_q``: the cars' centre poses (n, 3), for how far
+        each is behind its reference along the road (a car held back by something its
+        reference does not wait for: the slot behind keeps its distance to the car, not to the
+        reference); ``car_speed_mps`` each car's speed (default: its reference's). Returns the
+        splits and re-joins of this step as (slot, what)."""
         f = self.formation
         slots = np.asarray(slots, dtype=int)
         L, W = np.asarray(length_m, float), np.asarray(width_m, float)
@@ -395,6 +386,7 @@ class YieldingReference:
         self._started.update(slots.tolist())
         x, y = f.offsets[slots, 0], f.offsets[slots, 1]
         look = self.lookahead_m(float(L.max()), float(dec.min()))
+        ref, _ = f.reference(t)
         free, v_block = f.first_blockers(
             t,
             obstacles.rects,
@@ -403,13 +395,18 @@ class YieldingReference:
             look,
             obstacles.rect_velocity,
             obstacles.circle_velocity,
+            ref=ref,
         )
         free, v_block = free[slots], v_block[slots]
         # the centre is ``axle_ahead_m`` ahead of a slot's arc (a car's rear axle on the path)
         centre = s + getattr(f, "axle_ahead_m", np.zeros(f.n))[slots]
         front = centre + L / 2
         # where each car is (behind its reference by its lag), for the slot behind it
-        lag = np.zeros(len(slots)) if lag_m is None else np.maximum(np.asarray(lag_m, float), 0)
+        lag = np.zeros(len(slots))
+        if car_q is not None:
+            r, q = ref[slots], np.asarray(car_q, float)
+            lag = (r[:, 0] - q[:, 0]) * np.cos(r[:, 2]) + (r[:, 1] - q[:, 1]) * np.sin(r[:, 2])
+            lag = np.maximum(lag, 0.0)
         car_back = centre - lag - L / 2
         car_v = v.copy() if car_speed_mps is None else np.asarray(car_speed_mps, float)
         limit = self.speed_limit(s)
@@ -584,7 +581,7 @@ class YieldingReference:
 
     def _may_not_enter(self, conn, link: Link, f, length, width, speed, accel, own) -> str:
         """Why a car may not enter the junction by ``link`` now ("" if it may)."""
-        state, _ = link_info(conn, link)
+        state = link_state(conn, link)
         if state in STOP_STATES:
             return f"signal {state}"
         if state in YIELD_STATES and self._foe_coming(conn, link, length, speed, accel, own):
