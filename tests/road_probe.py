@@ -828,28 +828,63 @@ def yield_scenario():
         acc = [conn.vehicle.getAcceleration(v) for v in conn.vehicle.getIDList()
                if v.startswith("major.")]  # fmt: skip
         worst.append(min(acc, default=0.0))
-        inside = rec.marks.setdefault("major_inside", [])
+        # the major-road cars' rectangles in the junction box, for the post-encroachment time
         shape = rec.junction_shapes[0]
-        inside.append(any(
-            shape.contains(shapely.Point(*conn.vehicle.getPosition(v)))
-            for v in conn.vehicle.getIDList() if v.startswith("major.")
-        ))  # fmt: skip
+        rects = {}
+        for v in conn.vehicle.getIDList():
+            if v.startswith("major."):
+                r = _rect(*conn.vehicle.getPosition(v), conn.vehicle.getAngle(v),
+                          conn.vehicle.getLength(v), conn.vehicle.getWidth(v))  # fmt: skip
+                if r.intersects(shape):
+                    rects[v] = r
+        rec.marks.setdefault("major_rects", []).append(rects)
 
     return Scenario("yield", YIELD, ("S2C", "C2N"), 0, (100, 90, 80, 70), 50.0,
                     setup=setup, hook=hook)  # fmt: skip
 
 
+MIN_PET_S = 1.0  # the post-encroachment time a minor-road car leaves (SUMO's jmTimegapMinor)
+# half the major-road cars' decel (4.5): a car that enters in front of one must not make it
+# brake hard (SUMO's own minor-road drivers make it brake at most 2.05 m/s2 here)
+MAJOR_BRAKE_MPS2 = 2.25
+
+
+def post_encroachment_s(rec) -> float:
+    """The least post-encroachment time between a controlled car and a major-road car in the
+    junction: over every place in the junction box that both covered (their rectangles by
+    SUMO's poses overlap, at different steps), the time between the one leaving it and the
+    other reaching it (a traffic engineer's surrogate measure of a near miss; inf when they
+    never shared a place)."""
+    shape = rec.junction_shapes[0]
+    cars = []  # (step, car rectangle) in the junction box
+    for k, (fr, ang) in enumerate(zip(rec.front, rec.angle)):
+        for c in range(len(CARS)):
+            if np.isfinite(fr[c, 0]):
+                r = _rect(fr[c, 0], fr[c, 1], ang[c], LENGTH_M, WIDTH_M)
+                if r.intersects(shape):
+                    cars.append((k, r))
+    major: dict[str, list] = {}
+    for k, rects in enumerate(rec.marks.get("major_rects", [])):
+        for v, r in rects.items():
+            major.setdefault(v, []).append((k, r))
+    best = np.inf
+    for k, r in cars:
+        for path in major.values():
+            steps = np.array([j for j, _ in path])
+            hit = shapely.intersects(r, np.array([g for _, g in path], dtype=object))
+            if hit.any():
+                best = min(best, float(np.abs(np.asarray(rec.t)[steps[hit]] - rec.t[k]).min()))
+    return best
+
+
 def check_yield(rec) -> list[Check]:
     out = common_checks(rec)
-    a = rec.arrays()
-    major_inside = np.asarray(rec.marks.get("major_inside", []), dtype=bool)
-    n = min(len(major_inside), len(a["inside"]))
-    together = a["inside"][:n].any(axis=1) & major_inside[:n]
-    out.append(Check("no car is inside the junction while a major-road car is",
-                     not together.any(), f"{together.sum()} steps together"))  # fmt: skip
+    pet = post_encroachment_s(rec)
+    out.append(Check(f"post-encroachment time with major-road cars >= {MIN_PET_S:g} s",
+                     pet >= MIN_PET_S, f"least {pet:.2f} s"))  # fmt: skip
     accel = np.asarray(rec.marks.get("major_accel", [0.0]))
-    out.append(Check("no major-road car brakes harder than its decel (4.5) for the column",
-                     accel.min() >= -4.5, f"hardest {-accel.min():.2f} m/s2"))  # fmt: skip
+    out.append(Check(f"no major-road car brakes harder than {MAJOR_BRAKE_MPS2:g} m/s2",
+                     accel.min() >= -MAJOR_BRAKE_MPS2, f"hardest {-accel.min():.2f} m/s2"))  # fmt: skip
     out.append(no_standing_check(rec))
     out.append(across(rec, rec.links[0], "all four across once the major road is free"))
     return out

@@ -71,10 +71,11 @@ def test_double_parked_car(tmp_path):
 # road_probe and sumo_nets/README.md ("rules")
 def test_giving_way_on_a_minor_road(tmp_path):
     """The column crosses a major road from a minor one while SUMO's cars stream along it (one
-    every 3 s at 13.89 m/s for 24 s): no car is inside the junction while a major-road car is,
-    none makes one brake harder than its decel, none stands inside, and all four are across
-    once the road is free. (Measured without the gap acceptance, ``_foe_coming`` always
-    False: 11 steps together in the junction and a major-road car braking at 4.5 m/s2.)"""
+    every 3 s at 13.89 m/s for 24 s): a post-encroachment time of at least 1 s with every
+    major-road car, none made to brake harder than half its decel, none stands inside, and all
+    four are across once the road is free. (Measured: with no gap acceptance, 11 steps
+    together in the junction and a major-road car braking at 4.5 m/s2; with a bare 1 s gap
+    after a foe's conflict point, braking at 4.48 m/s2.)"""
     _assert_rules("yield", tmp_path)
 
 
@@ -92,9 +93,8 @@ SUMO_FAILS = {
     # SUMO turns its cars to the lane's angle (the kink) and changes lanes by a sideways jump
     "shift": {"rear-axle slip <= 5 deg above 0.5 m/s"},
     "double_parked": {"rear-axle slip <= 5 deg above 0.5 m/s"},
-    # SUMO's own minor-road driver accepts a shorter gap: it enters while a major-road car is
-    # still in the junction box (0.6 s)
-    "yield": {"no car is inside the junction while a major-road car is"},
+    # SUMO's own minor-road drivers keep the post-encroachment time (1.30 s here)
+    "yield": set(),
 }
 
 

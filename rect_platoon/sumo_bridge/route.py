@@ -34,7 +34,13 @@ PRIORITY_STATES = "GMO"  # SUMO link states with priority: green, major, no sign
 FOE_STARTING_M = 15.0  # a foe with priority standing this near its line is about to go
 FOE_WAITING_S = 3.0  # a foe that has stood this long inside the junction waits for us
 FOE_TIME_GAP_S = 1.0  # the gap a car on a minor link leaves before a foe (SUMO's jmTimegapMinor)
+FOE_HALF_WIDTH_M = 1.25  # a foe's half width where its conflict with a link is placed (a bus)
+CONFLICT_MARGIN_M = 0.5  # Choice: the margin either side of two paths that makes them conflict
 HELD_BACK_M = 0.5  # a car this far behind its reference is held back (by what it avoids)
+# Choice: a slot's reference runs at most this far ahead of its held-back car (measured: a car
+# held 16 m behind its reference steered at it across a kink of the lanes and drove 1.4 m out
+# of its lane, into a SUMO car in the next one)
+CAR_LEASH_M = 3.0
 OTHERS_DECEL_MPS2 = 4.5  # how hard another road user ahead is taken to brake (SUMO's default)
 # Choice: a car waiting at a junction stops with its front this far before the stop line, so
 # that SUMO maps it onto its approach lane, not into the junction (measured: at 0.5 m a car
@@ -233,6 +239,30 @@ def safe_speed(gap_m, leader_speed_mps, reaction_s, decel_mps2):
     return b * (-tau + np.sqrt(tau * tau + 2.0 * g / b + (vl / b) ** 2))
 
 
+def _inside_span(line, area, step_m=0.25):
+    """The first and last arc length along ``line`` that lie inside ``area`` (None, None if
+    none does), sampled every ``step_m``."""
+    arcs = np.append(np.arange(0.0, line.length, step_m), line.length)
+    pts = shapely.line_interpolate_point(line, arcs)
+    inside = shapely.contains_xy(area, shapely.get_coordinates(pts))
+    if not inside.any():
+        return None, None
+    k = np.flatnonzero(inside)
+    return float(arcs[k[0]]), float(arcs[k[-1]])
+
+
+def _time_to_cover(d_m, speed_mps, accel_mps2, max_speed_mps) -> float:
+    """The time to drive ``d_m`` from ``speed_mps``, speeding up at ``accel_mps2`` up to
+    ``max_speed_mps``."""
+    v0 = max(speed_mps, 0.0)
+    vm = max(max_speed_mps, v0, 0.1)
+    a = max(accel_mps2, 1e-3)
+    d_acc = (vm * vm - v0 * v0) / (2 * a)  # the distance it speeds up over
+    if d_m <= d_acc:
+        return float((-v0 + np.sqrt(v0 * v0 + 2 * a * d_m)) / a)
+    return float((vm - v0) / a + (d_m - d_acc) / vm)
+
+
 def _is_crossing_lane(lane_id: str) -> bool:
     """SUMO names a pedestrian crossing's lane ``:<junction>_c<k>_0``."""
     return re.fullmatch(r":.+_c\d+_\d+", lane_id) is not None
@@ -255,7 +285,9 @@ class YieldingReference:
       foremost slot, the foremost) at its formation offset (speed of that slot plus
       ``gap_gain_1ps`` times the offset error), within the vehicle's max speed and the lane's
       speed limit; the foremost slot drives at the formation's speed (at most the lane's
-      limit);
+      limit); and no more than :data:`CAR_LEASH_M` ahead of its own car when something holds
+      that car back (its speed plus ``gap_gain_1ps`` times the excess), so that the car tracks
+      its lane, not a point far ahead;
     * stays safe behind what is in its lane (:meth:`PathFormation.first_blockers`: a vehicle,
       a pedestrian, anything within half a vehicle width plus ``lane_margin_m`` of its line):
       Krauss's safe speed (:func:`safe_speed`) with ``headway_s`` of reaction, at the
@@ -322,6 +354,8 @@ class YieldingReference:
         self._crossings: dict[Link, tuple] = {}
         self._foes: dict[Link, tuple] = {}
         self._foe_still_since: dict = {}  # a standing foe -> since when
+        self._windows: dict = {}  # link -> its foes' windows, this step
+        self._windows_at = None
         lanes = getattr(formation, "lanes", ())
         self._lane_start = np.array([x[0] for x in lanes] or [0.0])
         self._lane_limit = np.array([x[2] for x in lanes] or [np.inf])
@@ -447,7 +481,7 @@ class YieldingReference:
         v_new = np.zeros(len(slots))
         stand_front = np.full(len(slots), np.inf)
         self.waiting = {}
-        checked: dict[Link, str] = {}
+        checked: dict[Link, tuple[str, str]] = {}  # link -> (why not, signal state)
         stopping: set = set()
         for j in order:
             b = dec[j]
@@ -480,7 +514,12 @@ class YieldingReference:
                     checked[link] = self._may_not_enter(
                         conn, link, f, float(L.max()), float(W.max()), v[j], acc[j], own
                     )
-                why = checked[link]
+                why, state = checked[link]
+                if not why and state in YIELD_STATES:
+                    foes = self._foe_windows(conn, link, float(W.max()), own)
+                    top = min(f.speed_mps, float(limit[j]), float(vmax[j]))
+                    if self._gives_way(foes, link, front[j], L[j], v[j], acc[j], top):
+                        why = "right of way"
                 if not why and k >= 0 and np.isfinite(stand_front[k]):
                     # the column ahead: where this car would come to stand behind it
                     behind = stand_front[k] - L[k] - self.standstill_gap_m
@@ -536,6 +575,8 @@ class YieldingReference:
                 want = min(f.speed_mps, limit[j]) * c
             if split_behind[j] and not inside[j]:
                 want = min(want, leash_speed[j])
+            if lag[j] > CAR_LEASH_M:  # its car is held back: the reference waits for it
+                want = min(want, max(car_v[j] + self.gap_gain_1ps * (CAR_LEASH_M - lag[j]), 0.0))
             now = v[j] * c_now[j]
             vj = min(want, vmax[j], now + acc[j] * dt, v_safe)
             floor = max(0.0, now - b * dt)
@@ -579,13 +620,14 @@ class YieldingReference:
                 events.append((key[1], f"re-joined slot {key[0]}"))
         return events
 
-    def _may_not_enter(self, conn, link: Link, f, length, width, speed, accel, own) -> str:
-        """Why a car may not enter the junction by ``link`` now ("" if it may)."""
+    def _may_not_enter(
+        self, conn, link: Link, f, length, width, speed, accel, own
+    ) -> tuple[str, str]:
+        """Why a car may not enter the junction by ``link`` now ("" if it may), but for the
+        right of way (each car's own, :meth:`_gives_way`); and the link's signal state."""
         state = link_state(conn, link)
         if state in STOP_STATES:
-            return f"signal {state}"
-        if state in YIELD_STATES and self._foe_coming(conn, link, length, speed, accel, own):
-            return "right of way"
+            return f"signal {state}", state
         need = self.standstill_gap_m + length
         try:
             room = conn.lane.getLength(link.to_lane)
@@ -597,85 +639,153 @@ class YieldingReference:
                 back = conn.vehicle.getLanePosition(vid) - conn.vehicle.getLength(vid)
                 room = min(room, back + sp * sp / (2 * conn.vehicle.getDecel(vid)))
             if room < need:
-                return "no room after the junction"
+                return "no room after the junction", state
             edge = link.to_lane.rpartition("_")[0]
             for p in conn.edge.getLastStepPersonIDs(edge):  # one walking on the road itself
                 if conn.person.getLaneID(p) == link.to_lane:
                     if conn.person.getLanePosition(p) < need + self.standstill_gap_m:
-                        return "a person on the road after the junction"
+                        return "a person on the road after the junction", state
             for via in link.vias:
                 for vid in conn.lane.getLastStepVehicleIDs(via):
                     if vid not in own and conn.vehicle.getSpeed(vid) < 1.0:
-                        return "a vehicle stands in the junction"
+                        return "a vehicle stands in the junction", state
             if self._person_in_the_way(conn, link, f, length, width, speed, accel):
-                return "a person on the crossing"
+                return "a person on the crossing", state
         except sumo_exceptions():
-            return ""
-        return ""
+            return "", state
+        return "", state
 
-    def _foe_coming(self, conn, link, length, speed, accel, own) -> bool:
-        """Must a car on the minor ``link`` give way now? Yes when a vehicle (not the
-        platoon's) is on an internal lane that crosses the link's (unless it has stood there
-        for :data:`FOE_WAITING_S`: then it waits for this car, a left turner at its waiting
-        point, say); or is on its approach to a link that crosses ours and either drives
-        (faster than 1 m/s) to reach the junction within the time the car needs to clear it
-        plus :data:`FOE_TIME_GAP_S`, or stands within :data:`FOE_STARTING_M` of its line with
-        priority (its link green or major), for less than :data:`FOE_WAITING_S` so far (it is
-        about to go: its light has just turned green, say). A foe standing at a line it
-        must wait at itself (red, a minor link) does not hold the car up (Choice: SUMO's
-        ``isOpen`` counts such a foe as approaching, and a car moved by moveToXY never gets
-        its turn: measured in the town scenario, 37 s held at B1 with the foe standing 1 m
-        before its line)."""
-        if link not in self._foes:
-            internal = {f for via in link.vias for f in conn.lane.getInternalFoes(via)}
-            internal = {f for f in internal if not _is_crossing_lane(f)}
-            junction = _junction_of(link)
-            approach = []
-            for edge in conn.junction.getIncomingEdges(junction) if junction else ():
-                for k in range(conn.edge.getLaneNumber(edge)):
-                    lane = f"{edge}_{k}"
-                    if any(x[4] in internal for x in conn.lane.getLinks(lane)):
-                        approach.append((lane, conn.lane.getLength(lane)))
-            self._foes[link] = (tuple(sorted(internal)), tuple(approach))
-        internal, approach = self._foes[link]
+    def _conflicts(self, conn, link, width) -> tuple:
+        """Where the link crosses or merges with each foe connection (cached): the foe
+        vehicles' lanes to watch, each as (lane, via, offset_m, Conflict-like tuple). ``via``
+        is the first internal lane of the foe's connection when ``lane`` is its approach lane
+        (a vehicle there takes that connection only if its next link's via is it), else "";
+        ``offset_m`` is the distance from ``lane``'s end (approach) or start (internal) to the
+        foe lane's start along the foe's way. The conflict: (ego_in_m, ego_out_m) along this
+        link's internal lanes from its stop line, where a car of ``width`` on it overlaps the
+        band of the foe lane (:data:`FOE_HALF_WIDTH_M` plus :data:`CONFLICT_MARGIN_M` either
+        side); (foe_in_m, foe_out_m) along the foe lane, where the foe's band overlaps ours."""
+        if link in self._foes:
+            return self._foes[link]
+        if not link.vias:  # a network without internal lanes: no geometry to place it by
+            self._foes[link] = ()
+            return ()
+        ego = np.concatenate([np.asarray(conn.lane.getShape(v), float) for v in link.vias])
+        ego_line = shapely.LineString(ego)
+        ego_band = ego_line.buffer(width / 2 + CONFLICT_MARGIN_M)
+        foes = {f for via in link.vias for f in conn.lane.getInternalFoes(via)}
+        foes = {f for f in foes if not _is_crossing_lane(f) and f not in link.vias}
+        conflict = {}
+        for foe in sorted(foes):
+            foe_line = shapely.LineString(np.asarray(conn.lane.getShape(foe), float))
+            e_in, e_out = _inside_span(
+                ego_line, foe_line.buffer(FOE_HALF_WIDTH_M + CONFLICT_MARGIN_M)
+            )
+            f_in, f_out = _inside_span(foe_line, ego_band)
+            if e_in is None or f_in is None:  # a foe by right of way only: the whole of both
+                e_in, e_out, f_in, f_out = 0.0, ego_line.length, 0.0, foe_line.length
+            conflict[foe] = (e_in, e_out, f_in, f_out)
+        watch = []
+        junction = _junction_of(link)
+        for edge in conn.junction.getIncomingEdges(junction) if junction else ():
+            for k in range(conn.edge.getLaneNumber(edge)):
+                lane = f"{edge}_{k}"
+                for x in conn.lane.getLinks(lane):
+                    chain = _via_chain(conn, x[4]) if x[4] else ()
+                    if lane == link.from_lane and chain == link.vias:
+                        continue
+                    lengths = [conn.lane.getLength(c) for c in chain]
+                    for i, c in enumerate(chain):
+                        if c not in conflict:
+                            continue
+                        watch.append((lane, x[4], float(sum(lengths[:i])), conflict[c]))
+                        for m in range(i + 1):  # already on the foe's way through
+                            watch.append((chain[m], "", float(sum(lengths[m:i])), conflict[c]))
+        self._foes[link] = tuple(watch)
+        return self._foes[link]
+
+    def _foe_windows(self, conn, link, width, own) -> list:
+        """The foes of a minor link now, each as (ego_in_m, ego_out_m, t_in_s, t_out_s): the
+        stretch of the link (from its stop line) a foe vehicle crosses, and the time window it
+        will be there. A moving foe keeps its speed; a foe standing with priority that is about
+        to go (it has stood less than :data:`FOE_WAITING_S`, before its line or inside the
+        junction) starts at its accel. Not counted: the platoon's own vehicles, a foe that has
+        stood :data:`FOE_WAITING_S` (it waits, for this car among others: a left turner at its
+        waiting point, say), a foe standing at a line it must wait at itself (red, a minor link:
+        Choice, SUMO's ``isOpen`` counts such a foe as approaching, and a car moved by moveToXY
+        never gets its turn: measured in the town scenario, 37 s held at B1 with the foe
+        standing 1 m before its line), a foe that can stop at its own red before its line at its
+        decel, and a foe past the conflict."""
         now = conn.simulation.getTime()
-        for lane in internal:
+        if self._windows_at != now:
+            self._windows, self._windows_at = {}, now
+        if link in self._windows:
+            return self._windows[link]
+        out = []
+        lane_length: dict[str, float] = {}
+        for lane, via, offset, (e_in, e_out, f_in, f_out) in self._conflicts(conn, link, width):
             for v in conn.lane.getLastStepVehicleIDs(lane):
                 if v in own:
                     continue
-                if conn.vehicle.getSpeed(v) > 0.5:
-                    self._foe_still_since.pop(v, None)
-                    return True
-                since = self._foe_still_since.setdefault(v, now)
-                if now - since < FOE_WAITING_S:
-                    return True
-        horizon = self._clear_time_s(link, length, speed, accel) + FOE_TIME_GAP_S
-        for lane, lane_length in approach:
-            for v in conn.lane.getLastStepVehicleIDs(lane):
-                if v in own:
-                    continue
+                pos = conn.vehicle.getLanePosition(v)
                 sp = conn.vehicle.getSpeed(v)
-                to_line = lane_length - conn.vehicle.getLanePosition(v)
-                if sp > 0.5:
-                    self._foe_still_since.pop(("prio", v), None)
-                if sp > 1.0 and to_line / sp >= horizon:
-                    continue  # too far to matter
-                if sp <= 1.0 and to_line > FOE_STARTING_M:
-                    continue  # standing back in a queue
-                nxt = conn.vehicle.getNextLinks(v)
-                if not nxt or nxt[0][4] not in internal:
-                    continue  # it takes a link that does not cross ours
-                if sp > 1.0:
-                    return True
-                # a foe standing with priority (green, or a major road) is about to go, unless
-                # it has stood so for FOE_WAITING_S (it waits: for us, a pedestrian); one that
-                # must wait itself (red, a minor link) waits, for us among others
-                if nxt[0][5] in PRIORITY_STATES:
-                    since = self._foe_still_since.setdefault(("prio", v), now)
-                    if now - since < FOE_WAITING_S:
-                        return True
+                state = "G"
+                if via:  # before the junction: only if it takes that connection
+                    nxt = conn.vehicle.getNextLinks(v)
+                    if not nxt or nxt[0][4] != via:
+                        continue
+                    state = nxt[0][5]
+                    if lane not in lane_length:
+                        lane_length[lane] = conn.lane.getLength(lane)
+                    to_in = lane_length[lane] - pos + offset + f_in
+                    if state in STOP_STATES:
+                        decel = conn.vehicle.getDecel(v)
+                        if sp * sp / (2 * decel) < lane_length[lane] - pos:
+                            continue  # it stops at its own red
                 else:
-                    self._foe_still_since.pop(("prio", v), None)
+                    to_in = offset - pos + f_in
+                to_out = to_in + (f_out - f_in) + conn.vehicle.getLength(v)
+                if to_out <= 0:
+                    continue  # past the conflict
+                still = ("still", v)
+                brake_s = 0.0
+                if sp > 0.5:
+                    self._foe_still_since.pop(still, None)
+                    t_in, t_out = max(to_in, 0.0) / sp, to_out / sp
+                    brake_s = sp / (2 * conn.vehicle.getDecel(v))
+                else:
+                    if via and state not in PRIORITY_STATES:
+                        continue  # it must wait itself
+                    since = self._foe_still_since.setdefault(still, now)
+                    if now - since >= FOE_WAITING_S:
+                        continue  # it waits
+                    a = max(conn.vehicle.getAccel(v), 0.5)
+                    t_in = float(np.sqrt(2 * max(to_in, 0.0) / a))
+                    t_out = float(np.sqrt(2 * to_out / a))
+                out.append((e_in, e_out, t_in, t_out, brake_s))
+        self._windows[link] = out
+        return out
+
+    @staticmethod
+    def _gives_way(windows, link, front_m, length, speed, accel, max_speed) -> bool:
+        """Must a car whose front is at arc ``front_m`` (at ``speed``, speeding up at
+        ``accel`` to ``max_speed``) give way to a foe (:meth:`_foe_windows`)? Going now, it may
+        pass a foe's stretch only :data:`FOE_TIME_GAP_S` after the foe has left it, or leave it
+        so long before the foe arrives that the foe need not brake: it stays, over the time
+        the car is on the stretch, a reaction time (:data:`FOE_TIME_GAP_S`, SUMO's tau) plus its
+        braking distance from its speed away (Krauss's safe speed keeps that speed: measured
+        with the bare 1 s, a major-road car braked at 4.48 m/s2 for a car still crossing).
+        SUMO's gap acceptance on a minor link, with each foe's conflict point instead of the
+        whole junction."""
+        for e_in, e_out, t_in, t_out, brake_s in windows:
+            d_in = link.stop_m + e_in - front_m
+            d_out = link.stop_m + e_out - front_m + length
+            if d_out <= 0:
+                continue  # already past it
+            me_in = _time_to_cover(max(d_in, 0.0), speed, accel, max_speed)
+            me_out = _time_to_cover(d_out, speed, accel, max_speed)
+            if me_in < t_out + FOE_TIME_GAP_S and t_in < me_out + FOE_TIME_GAP_S + brake_s:
+                return True
         return False
 
     @staticmethod
