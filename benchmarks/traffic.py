@@ -830,6 +830,7 @@ def must_show(p: dict, s: dict) -> dict:
     lead = ratio(p.get("leader_m"), s.get("leader_m"))
     last = ratio(p.get("last_m"), s.get("last_m"))
     return {
+        "the run completed without an error": not p.get("failed"),
         "0 veh-s standing in a junction": p.get("junction_standing_vs") == 0,
         "0 SUMO collisions with a controlled car": p.get("collisions_controlled") == 0,
         "0 emergency brakings caused": p.get("hard_braking_caused") == 0

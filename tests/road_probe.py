@@ -890,6 +890,40 @@ def check_yield(rec) -> list[Check]:
     return out
 
 
+# (h) a long vehicle beside the column through a bend --------------------------------------------
+BUS_LENGTH_M, BUS_WIDTH_M, BUS_SPEED_MPS = 16.0, 2.55, 11.0
+BUS_DEPART_M = 30.0  # its front on lane 1 at the start
+
+
+def bus_scenario(depart_pos):
+    """A 16 m bus overtakes the column in the next lane (lane 1) through the shift's two bends.
+    SUMO turns a vehicle to the line from its back to its front, both on its lanes, so past
+    the second bend the bus's body cuts across lane 0 (by about 0.5 m, SUMO's own poses), as a
+    real long vehicle's off-tracking does; SUMO itself sees no collision (other lane)."""
+
+    def setup(conn):
+        conn.vehicletype.copy("DEFAULT_VEHTYPE", "bus")
+        conn.vehicletype.setLength("bus", BUS_LENGTH_M)
+        conn.vehicletype.setWidth("bus", BUS_WIDTH_M)
+        conn.vehicletype.setMaxSpeed("bus", BUS_SPEED_MPS)
+        conn.vehicle.add("bus", "rules_route", typeID="bus", depart="now", departLane="1",
+                         departPos=str(depart_pos), departSpeed="max")  # fmt: skip
+        conn.vehicle.setLaneChangeMode("bus", 0)
+
+    return Scenario("bus", SHIFT, ("W2E",), 0, (100, 90, 80, 70), 22.0, junctions=(),
+                    setup=setup)  # fmt: skip
+
+
+def check_bus(rec) -> list[Check]:
+    out = common_checks(rec) + car_like_checks(rec, curvature=False)
+    a = rec.arrays()
+    past = a["rear"][-1, :, 0]
+    out.append(Check("all four past the shift by the end (rear axle x > 160)",
+                     bool(np.all(past > 160.0)),
+                     "rear axle x " + ", ".join(f"{x:.0f}" for x in past)))  # fmt: skip
+    return out
+
+
 RULES = {
     "yellow": (yellow_scenario, check_yellow),
     "pedestrians": (pedestrian_scenario, check_pedestrians),
@@ -898,6 +932,7 @@ RULES = {
     "shift": (shift_scenario, check_shift),
     "double_parked": (double_parked_scenario, check_double_parked),
     "yield": (yield_scenario, check_yield),
+    "bus": (lambda: bus_scenario(BUS_DEPART_M), check_bus),
 }
 
 

@@ -79,6 +79,15 @@ def test_giving_way_on_a_minor_road(tmp_path):
     _assert_rules("yield", tmp_path)
 
 
+def test_a_bus_overtakes_through_a_bend(tmp_path):
+    """A 16 m bus (11 m/s) overtakes the column in the next lane through the lane shift: past
+    the second bend its body cuts about 0.5 m into the column's lane (SUMO's own poses). No
+    car is where the body cuts, at any time (shapely gap > 0 to everything), and all four get
+    past. (Measured without the swing prediction, ``Surroundings.swings``: overlaps for the
+    bus departing 20-60 m from the start, this test's 30 m among them.)"""
+    _assert_rules("bus", tmp_path)
+
+
 SUMO_FAILS = {
     # SUMO's leader drives on at 8 m/s and arrives; its followers do not re-form a column
     "yellow": {"a column again at the end (gaps within 5 m of the spacing)"},
@@ -95,6 +104,8 @@ SUMO_FAILS = {
     "double_parked": {"rear-axle slip <= 5 deg above 0.5 m/s"},
     # SUMO's own minor-road drivers keep the post-encroachment time (1.30 s here)
     "yield": set(),
+    # SUMO's own drivers do not keep out of the bus's body (other lane); the lane shift's kink
+    "bus": {"least gap to everything else > 0", "rear-axle slip <= 5 deg above 0.5 m/s"},
 }
 
 

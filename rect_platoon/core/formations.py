@@ -353,11 +353,14 @@ class PathFormation:
         circle_velocity=None,
         step_m=0.5,
         ref=None,
+        mask=None,
     ):
         """The first thing in each slot's lane (see :meth:`clear_distance_m`): (n,) distances
         along the path to it (``lookahead_m`` where nothing blocks) and its velocity's
         component along the path there (0 where nothing blocks, or its velocity is not
-        given). ``ref``: the slots' reference poses at t, if the caller has them already."""
+        given). ``ref``: the slots' reference poses at t, if the caller has them already.
+        ``mask``: (obstacles, n) bool, which obstacle may block which slot (rectangles first,
+        then circles; default all)."""
         s_slot, _ = self.arcs_m(t)
         ahead = np.arange(step_m, lookahead_m + step_m / 2, step_m)
         s = s_slot[:, None] + ahead[None, :]  # (n, m)
@@ -389,6 +392,8 @@ class PathFormation:
         velocity = np.concatenate(vel)
         ahead_of = ((centres[:, None, :] - ref[None, :, :2]) * fwd[None]).sum(axis=2) > 0
         blocked = (dist < half_width_m) & ahead_of[:, :, None]
+        if mask is not None:
+            blocked &= np.asarray(mask, dtype=bool)[:, :, None]
         k = np.where(
             blocked.any(axis=2), np.argmax(blocked, axis=2), len(ahead)
         )  # (obstacles, slots)

@@ -26,6 +26,12 @@ from .api import (
 from .conventions import INVALID_M, front_to_centre
 
 SCENARIO_POLYGON_PREFIX = "rect_platoon:"  # polygons the bridge adds for scenario obstacles
+# A vehicle longer than this is watched for its swing through bends (Choice: a bus or a truck;
+# a 4.5-5 m car swings by at most L^2 kappa / 8 = 0.6 m at a car's tightest turn, within the
+# lanes' margins): SUMO turns a vehicle to the line from its back to its front, both on its
+# lanes (measured: a 16 m bus's getAngle 21 degrees where its front's lane points 82), so its
+# body cuts the inside of a bend as a real long vehicle's does (off-tracking)
+LONG_VEHICLE_M = 7.0
 
 
 def rectangle_of_polygon(shape_xy) -> tuple[float, float, float, float, float] | None:
@@ -161,6 +167,11 @@ class Surroundings:
         self._vehicles: dict[str, _Seen] = {}
         self._persons: dict[str, _Seen] = {}
         self._polygons: dict[str, tuple] = {}
+        self._trails: dict[str, list] = {}  # long vehicle -> its front's way: [x, y] points
+        self._gathers = 0  # gathers so far (a trail not renewed in the last one is dropped)
+        self._trail_at: dict[str, int] = {}
+        self._trail_lane: dict[str, str] = {}
+        self._lane_shapes: dict[str, np.ndarray] = {}
         self.add_scenario_polygons(self.static)
         poi_id = f"{SCENARIO_POLYGON_PREFIX}persons-{id(self):x}"
         self.persons = PersonContext(conn, poi_id) if read == "context" else None
@@ -253,12 +264,128 @@ class Surroundings:
         speed = [0.0 if p else vehicle.getSpeed(v) for v, p in zip(ids, parked)]
         x, y, h = front_to_centre(front[:, 0], front[:, 1], angle, length)
         v = np.asarray(speed, dtype=float)
+        self._gathers += 1
+        for k in np.flatnonzero(length > LONG_VEHICLE_M):
+            lane = vehicle.getLaneID(ids[k])
+            self._extend_trail(ids[k], front[k], h[k], length[k], lane)
+        for vid in [v for v, at in self._trail_at.items() if at < self._gathers]:
+            for d in (self._trails, self._trail_at, self._trail_lane):
+                d.pop(vid, None)
         return _Rows(
             np.column_stack([x, y, h, length, width]),
             np.column_stack([v * np.cos(h), v * np.sin(h)]),
             ids,
             ["parked" if p else "vehicle" for p in parked],
         )
+
+    def _extend_trail(self, vid, front, heading, length, lane) -> None:
+        """Note a long vehicle's front. Its trail is the way its front came, at least its
+        length (SUMO's back lies on it); new, or after a gap in the record or a lane change
+        (which SUMO makes in one step: another lane of the same edge), it starts straight
+        behind the front (where SUMO's angle puts the back)."""
+        trail = self._trails.get(vid)
+        back = front - length * np.array([np.cos(heading), np.sin(heading)])
+        before = self._trail_lane.get(vid, lane)
+        changed = before != lane and before.rpartition("_")[0] == lane.rpartition("_")[0]
+        self._trail_lane[vid] = lane
+        if trail is None or self._trail_at.get(vid) != self._gathers - 1 or changed:
+            trail = [back, front.copy()]
+        elif np.hypot(*(front - trail[-1])) > 1e-3:
+            trail.append(front.copy())
+            pts = np.asarray(trail)
+            seg = np.hypot(*np.diff(pts, axis=0).T)
+            keep = np.flatnonzero(np.cumsum(seg[::-1])[::-1] > 1.5 * length)
+            if keep.size:  # drop what lies more than 1.5 lengths behind the front
+                trail = trail[int(keep[-1]) :]
+        self._trails[vid] = trail
+        self._trail_at[vid] = self._gathers
+
+    def swings(self, obstacles: Obstacles, horizon_s: float, step_s: float):
+        """Where the long vehicles among ``obstacles`` (moving, longer than
+        :data:`LONG_VEHICLE_M`) will be, as SUMO moves them: every ``step_s`` up to
+        ``horizon_s`` ahead, its front driven on along its lane at its speed (straight on past
+        the lane's end) and its back a length behind along the way the front came; the
+        rectangle as SUMO draws it, its length back from the front towards the back. Returns the rectangles (k, 5), and (k, 4) the front now of the vehicle each is
+        of, how far ahead (s) it is and the vehicle's speed."""
+        rows, fronts = [], []
+        taus = np.arange(step_s, horizon_s + step_s / 2, step_s)
+        for k, vid in enumerate(obstacles.rect_ids):
+            trail = self._trails.get(vid)
+            if trail is None or self._trail_at.get(vid) != self._gathers:
+                continue
+            x, y, h, length, width = obstacles.rects[k]
+            speed = float(np.hypot(*obstacles.rect_velocity[k]))
+            if speed < 0.5:
+                continue
+            try:
+                ahead = self._lane_ahead(vid)
+            except sumo_exceptions():
+                continue
+            front = np.asarray(trail[-1], float)
+            way = np.vstack([np.asarray(trail, float), ahead]) if len(ahead) else np.asarray(trail)
+            line = shapely.LineString(way)
+            s_now = shapely.LineString(np.asarray(trail, float)).length
+            f_pts = shapely.get_coordinates(
+                shapely.line_interpolate_point(line, s_now + speed * taus)
+            )
+            # past the way's end: straight on along its last direction
+            over = s_now + speed * taus - line.length
+            if (over > 0).any():
+                d = way[-1] - way[-2]
+                d = d / max(np.hypot(*d), 1e-12)
+                f_pts = np.where(over[:, None] > 0, way[-1] + over[:, None] * d, f_pts)
+            b_pts = shapely.get_coordinates(
+                shapely.line_interpolate_point(line, np.maximum(s_now + speed * taus - length, 0))
+            )
+            d = f_pts - b_pts
+            heading = np.arctan2(d[:, 1], d[:, 0])
+            # SUMO's pose: the front, and the angle from the back to it; the rectangle reaches
+            # its length back from the front (a little past the back in a bend)
+            centre = f_pts - 0.5 * length * np.column_stack([np.cos(heading), np.sin(heading)])
+            for c, hd, tau in zip(centre, heading, taus):
+                rows.append((c[0], c[1], hd, length, width))
+                fronts.append((front[0], front[1], tau, speed))
+        return np.asarray(rows, float).reshape(-1, 5), np.asarray(fronts, float).reshape(-1, 4)
+
+    def _lane_ahead(self, vid) -> np.ndarray:
+        """The way a vehicle's front drives on: the rest of its lane, and the lanes its next
+        link leads through (its internal lanes and the lane after them)."""
+        conn = self.conn
+        lane = conn.vehicle.getLaneID(vid)
+        if not lane:
+            return np.zeros((0, 2))
+        pos = conn.vehicle.getLanePosition(vid)
+        lanes = [lane]
+        if lane.startswith(":"):  # inside a junction: on through its internal lanes
+            while lanes[-1].startswith(":") and len(lanes) < 6:
+                links = conn.lane.getLinks(lanes[-1])
+                if not links:
+                    break
+                lanes.append(links[0][0])
+        else:
+            nxt = conn.vehicle.getNextLinks(vid)
+            if nxt:
+                via = nxt[0][4]
+                while via and len(lanes) < 6:
+                    lanes.append(via)
+                    inner = conn.lane.getLinks(via)
+                    via = inner[0][4] if inner and inner[0][4] else ""
+                lanes.append(nxt[0][0])
+        pts = []
+        for k, ln in enumerate(lanes):
+            shape = self._lane_shapes.get(ln)
+            if shape is None:
+                shape = np.asarray(conn.lane.getShape(ln), float)
+                self._lane_shapes[ln] = shape
+            if k == 0:  # from the front on
+                line = shapely.LineString(shape)
+                start = shapely.get_coordinates(shapely.line_interpolate_point(line, pos))
+                rest = shape[np.searchsorted(_arcs(shape), pos, side="right") :]
+                shape = np.vstack([start, rest])
+            pts.append(shape)
+        out = np.vstack(pts)
+        keep = np.concatenate([[True], np.hypot(*np.diff(out, axis=0).T) > 1e-6])
+        return out[keep][1:]  # the front itself is the trail's last point
 
     def _person_rows(self, q, reach) -> _Rows:
         """Persons on foot as circles (a riding one is inside its vehicle)."""
@@ -320,6 +447,11 @@ class Surroundings:
             self.conn.polygon.setShape(pid, shape)
         else:
             self.conn.polygon.add(pid, shape, (200, 60, 60, 255), fill=True, polygonType="obstacle")
+
+
+def _arcs(shape) -> np.ndarray:
+    """Arc length at each vertex of a polyline."""
+    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(shape, axis=0).T))])
 
 
 def _joined(parts: list[_Rows], width: int) -> _Rows:

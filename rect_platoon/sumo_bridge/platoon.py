@@ -26,6 +26,11 @@ from .conventions import front_to_centre, read_poses, read_sizes, write_poses
 from .obstacles import Surroundings
 from .route import DEFAULT_WHEELBASE_M, YieldingReference, net_file
 
+# Choice: how far ahead the road rules look at where long vehicles' bodies will swing, and at
+# what spacing (a bus's swing through a bend takes 1-2 s at town speeds)
+SWING_HORIZON_S = 3.0
+SWING_STEP_S = 0.25
+
 OWNER_PARAMETER = "rect_platoon.platoon"  # a controlled vehicle's SUMO parameter: its platoon
 # a SUMO collision between rectangles farther apart than this is an artefact of its lane model
 LANE_ONLY_GAP_M = 0.05
@@ -566,6 +571,7 @@ class Platoon(StepListener):
             self._controlled,
             q,
             speed,
+            self.surroundings.swings(obstacles, SWING_HORIZON_S, SWING_STEP_S),
         )
         for slot, what in events:
             self._event(t, self.ids[self.slots.index(slot)], what)

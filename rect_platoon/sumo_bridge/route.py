@@ -41,6 +41,9 @@ HELD_BACK_M = 0.5  # a car this far behind its reference is held back (by what i
 # held 16 m behind its reference steered at it across a kink of the lanes and drove 1.4 m out
 # of its lane, into a SUMO car in the next one)
 CAR_LEASH_M = 3.0
+# Choice: a car's front this near a place where a long vehicle's body will swing into its lane,
+# at the time it does, is in its way
+SWING_MARGIN_M = 2.0
 OTHERS_DECEL_MPS2 = 4.5  # how hard another road user ahead is taken to brake (SUMO's default)
 # Choice: a car waiting at a junction stops with its front this far before the stop line, so
 # that SUMO maps it onto its approach lane, not into the junction (measured: at 0.5 m a car
@@ -392,6 +395,7 @@ class YieldingReference:
         own=frozenset(),
         car_q=None,
         car_speed_mps=None,
+        swings=None,
     ) -> list[tuple[int, str]]:
         """Set each slot's reference speed from time t on (see the class). ``slots`` are the
         controlled slots; the other arguments are per controlled slot. A slot's reference
@@ -400,8 +404,12 @@ class YieldingReference:
         take the room after a junction). ``car_q``: the cars' centre poses (n, 3), for how far
         each is behind its reference along the road (a car held back by something its
         reference does not wait for: the slot behind keeps its distance to the car, not to the
-        reference); ``car_speed_mps`` each car's speed (default: its reference's). Returns the
-        splits and re-joins of this step as (slot, what)."""
+        reference); ``car_speed_mps`` each car's speed (default: its reference's). ``swings``:
+        where long vehicles will be (``Surroundings.swings``: rectangles, and the front now of
+        the vehicle each is of); a slot stays behind those of a vehicle whose front is ahead of
+        its car's front, as it does behind what is in its lane (it does not drive beside a
+        bus whose body will cut across its lane in a bend). Returns the splits and re-joins
+        of this step as (slot, what)."""
         f = self.formation
         slots = np.asarray(slots, dtype=int)
         L, W = np.asarray(length_m, float), np.asarray(width_m, float)
@@ -431,6 +439,10 @@ class YieldingReference:
             obstacles.circle_velocity,
             ref=ref,
         )
+        if swings is not None and len(swings[0]):
+            swing_free = self._swing_blocks(t, f, ref, swings, slots, L, W, look, dec, car_q)
+            v_block = np.where(swing_free < free, 0.0, v_block)  # a place, not a mover
+            free = np.minimum(free, swing_free)
         free, v_block = free[slots], v_block[slots]
         # the centre is ``axle_ahead_m`` ahead of a slot's arc (a car's rear axle on the path)
         centre = s + getattr(f, "axle_ahead_m", np.zeros(f.n))[slots]
@@ -600,6 +612,43 @@ class YieldingReference:
         if self.speed_mps < f.speed_mps - 1e-9:
             self.held_s += dt
         return events
+
+    def _swing_blocks(self, t, f, ref, swings, slots, L, W, look, dec, car_q) -> np.ndarray:
+        """How far ahead of each slot's reference a long vehicle's body will cut into its
+        lane (:meth:`regulate`'s ``swings``; ``look`` where none does). Only a vehicle whose
+        front is ahead of the car's front, or that is faster (it overtakes: the car lets it by),
+        counts (a slower one behind passes behind it), only where the
+        car, going on at its reference's speed, would be there by then (its front within
+        :data:`SWING_MARGIN_M` of that place at that time), and only where it can still stop
+        before that place at its planned decel: a car that can no longer stop goes on (as at a
+        yellow light) rather than stand where the body will cut."""
+        rows, info = swings
+        bus_front, tau, bus_speed = info[:, :2], info[:, 2], info[:, 3]
+        q_car = ref[slots] if car_q is None else np.asarray(car_q, float)
+        u = np.stack([np.cos(q_car[:, 2]), np.sin(q_car[:, 2])], axis=-1)
+        car_front = q_car[:, :2] + 0.5 * L[:, None] * u
+        s, v = f.arcs_m(t)
+        ahead = ((bus_front[:, None, :] - car_front[None]) * u[None]).sum(-1) > 0  # (k, slots)
+        ahead |= bus_speed[:, None] > v[slots][None] + 0.5  # it overtakes: let it by
+        centre = s + getattr(f, "axle_ahead_m", np.zeros(f.n))
+        out = np.full(f.n, look)
+        for when in np.unique(tau):
+            k = tau == when
+            mask = np.zeros((int(k.sum()), f.n), dtype=bool)
+            mask[:, slots] = ahead[k]
+            free, _ = f.first_blockers(
+                t, rows[k], np.zeros((0, 3)), float(W.max()) / 2 + self.lane_margin_m, look,
+                ref=ref, mask=mask,
+            )  # fmt: skip
+            # the front (from the slot's arc) when the body is there, going on at its speed
+            front_then = centre[slots] + L / 2 - s[slots] + v[slots] * when
+            there = free[slots] < front_then + SWING_MARGIN_M
+            stoppable = v[slots] ** 2 / (2 * dec) <= free[slots] - (
+                centre[slots] + L / 2 - s[slots]
+            )
+            hit = there & stoppable
+            out[slots[hit]] = np.minimum(out[slots[hit]], free[slots][hit])
+        return out
 
     def _splits(self, slots, pred, s_next, x):
         events = []
