@@ -138,6 +138,8 @@ class Scenario:
     setup: object = None
     hook: object = None
     crossing: str | None = None  # a crossing whose persons are recorded as on it
+    additional: Path | None = None  # an additional file SUMO loads (a parking area)
+    cars_setup: object = None  # cars_setup(conn, car) once each car is added
 
 
 @dataclass
@@ -244,7 +246,7 @@ def run(sc: Scenario, driver: str, log_dir: Path) -> Record:
     log_dir.mkdir(parents=True, exist_ok=True)
     log = log_dir / f"{sc.name}_{driver}.log"
     conn = libsumo
-    conn.start(sumo_args(sc.net, log))
+    conn.start(sumo_args(sc.net, log) + (["-a", str(sc.additional)] if sc.additional else []))
     rec = Record(sc, driver)
     sizes: dict = {}
     try:
@@ -259,6 +261,8 @@ def run(sc: Scenario, driver: str, log_dir: Path) -> Record:
                 vid, "rules_route", typeID=VTYPE, depart="now", departLane=str(sc.lane),
                 departPos=str(pos), departSpeed="0",
             )  # fmt: skip
+            if sc.cars_setup is not None:
+                sc.cars_setup(conn, vid)
         while not set(CARS) <= set(conn.vehicle.getIDList()):
             conn.simulationStep()
         n_steps = round(sc.duration_s / STEP_S)
@@ -714,6 +718,57 @@ def check_end(rec) -> list[Check]:
     return out
 
 
+# (d') the route ends at a parking area ------------------------------------------------------
+PARKING = NETS / "parking.add.xml"
+PARKING_M = (60.0, 100.0)  # the parking area on C2E_1, from its start
+
+
+def parking_scenario():
+    """The four cars each have a stop in the parking area on C2E_1 (60-100 m); the column's
+    route W2C C2E goes on to the lane's end."""
+
+    def setup(conn):
+        conn.trafficlight.setPhase("C", WE_GREEN)
+        conn.trafficlight.setPhaseDuration("C", 1000.0)
+
+    def hook(conn, rec, k):
+        if k == 0:
+            return
+        parked = {}
+        for v in CARS:
+            if v in conn.vehicle.getIDList():
+                stops = conn.vehicle.getStops(v, 1)  # the next (or current) stop
+                where = stops[0].stoppingPlaceID if stops else ""
+                parked[v] = (conn.vehicle.isStoppedParking(v), where,
+                             conn.vehicle.getLanePosition(v))  # fmt: skip
+        rec.marks["parked"] = parked
+
+    def stop(conn, vid):
+        conn.vehicle.setParkingAreaStop(vid, "pa", duration=1000.0)
+
+    return Scenario("parking", CROSS, ("W2C", "C2E"), 1, (120, 110, 100, 90), 40.0,
+                    setup=setup, hook=hook, additional=PARKING, cars_setup=stop)  # fmt: skip
+
+
+def check_parking(rec) -> list[Check]:
+    out = common_checks(rec)
+    decel = route_decel(rec)
+    worst = float(np.nanmax(decel)) if np.isfinite(decel).any() else 0.0
+    out.append(Check("deceleration (0.5 s windows) within decel + 10 %",
+                     worst <= 1.1 * DECEL_MPS2, f"hardest {worst:.2f} m/s2"))  # fmt: skip
+    parked = rec.marks.get("parked", {})
+    inside = {v for v, (p, where, pos) in parked.items()
+              if p and where == "pa" and PARKING_M[0] <= pos <= PARKING_M[1] + 0.1}  # fmt: skip
+    seen = ", ".join(f"{v} {'parked' if p else 'not parked'} ({where or '-'}) at {pos:.1f} m"
+                     for v, (p, where, pos) in sorted(parked.items()))  # fmt: skip
+    out.append(Check("all four parked in the parking area at the end", inside == set(CARS), seen))
+    warns = emergency_warnings(rec)
+    out.append(
+        Check("no SUMO emergency-braking warning for the cars", not warns, f"{len(warns)} warnings")
+    )
+    return out
+
+
 # (e) the lane shift --------------------------------------------------------------------------
 MAX_CURVATURE = math.tan(MAX_STEER_RAD) / WHEELBASE_M
 
@@ -883,8 +938,9 @@ def check_yield(rec) -> list[Check]:
     out.append(Check(f"post-encroachment time with major-road cars >= {MIN_PET_S:g} s",
                      pet >= MIN_PET_S, f"least {pet:.2f} s"))  # fmt: skip
     accel = np.asarray(rec.marks.get("major_accel", [0.0]))
+    hardest = -float(accel.min())
     out.append(Check(f"no major-road car brakes harder than {MAJOR_BRAKE_MPS2:g} m/s2",
-                     accel.min() >= -MAJOR_BRAKE_MPS2, f"hardest {-accel.min():.2f} m/s2"))  # fmt: skip
+                     hardest <= MAJOR_BRAKE_MPS2, f"hardest {hardest:.2f} m/s2"))  # fmt: skip
     out.append(no_standing_check(rec))
     out.append(across(rec, rec.links[0], "all four across once the major road is free"))
     return out
@@ -929,6 +985,7 @@ RULES = {
     "pedestrians": (pedestrian_scenario, check_pedestrians),
     "queue": (queue_scenario, check_queue),
     "end": (end_scenario, check_end),
+    "parking": (parking_scenario, check_parking),
     "shift": (shift_scenario, check_shift),
     "double_parked": (double_parked_scenario, check_double_parked),
     "yield": (yield_scenario, check_yield),

@@ -54,6 +54,15 @@ def test_end_of_route(tmp_path):
     _assert_rules("end", tmp_path)
 
 
+def test_the_route_ends_at_a_parking_area(tmp_path):
+    """Each car has a stop in a parking area 60-100 m along the route's last lane: the column
+    ends its route before the area, the cars are handed back, and SUMO parks all four in it
+    (braking within decel + 10 %, no emergency braking). (Measured before: the cars, moved
+    through the area, counted as parked in SUMO and were driven on to the lane's end, where
+    SUMO kept them standing on the lane.)"""
+    _assert_rules("parking", tmp_path)
+
+
 def test_lane_shift_is_driven_like_a_car(tmp_path):
     """The lane moves 3.3 m sideways over 3 m: the rear axle's path curves no more than
     tan(35 deg) / 2.7 m (+ 5 %) and slips no more than 5 deg above 0.5 m/s; all four get past."""
@@ -99,6 +108,7 @@ SUMO_FAILS = {
     },
     "queue": set(),
     "end": set(),
+    "parking": set(),
     # SUMO turns its cars to the lane's angle (the kink) and changes lanes by a sideways jump
     "shift": {"rear-axle slip <= 5 deg above 0.5 m/s"},
     "double_parked": {"rear-axle slip <= 5 deg above 0.5 m/s"},

@@ -305,8 +305,9 @@ class Surroundings:
         :data:`LONG_VEHICLE_M`) will be, as SUMO moves them: every ``step_s`` up to
         ``horizon_s`` ahead, its front driven on along its lane at its speed (straight on past
         the lane's end) and its back a length behind along the way the front came; the
-        rectangle as SUMO draws it, its length back from the front towards the back. Returns the rectangles (k, 5), and (k, 4) the front now of the vehicle each is
-        of, how far ahead (s) it is and the vehicle's speed."""
+        rectangle as SUMO draws it, its length back from the front towards the back. Returns
+        the rectangles (k, 5), and (k, 4) the front now of the vehicle each is of, how far
+        ahead (s) it is and the vehicle's speed."""
         rows, fronts = [], []
         taus = np.arange(step_s, horizon_s + step_s / 2, step_s)
         for k, vid in enumerate(obstacles.rect_ids):

@@ -24,7 +24,7 @@ from ..recording import Recorder, write_summary
 from .api import VAR_ANGLE, VAR_POSITION, StepListener, SumoError, is_libsumo, sumo_exceptions
 from .conventions import front_to_centre, read_poses, read_sizes, write_poses
 from .obstacles import Surroundings
-from .route import DEFAULT_WHEELBASE_M, YieldingReference, net_file
+from .route import DEFAULT_WHEELBASE_M, STOP_LINE_MARGIN_M, YieldingReference, net_file
 
 # Choice: how far ahead the road rules look at where long vehicles' bodies will swing, and at
 # what spacing (a bus's swing through a bend takes 1-2 s at town speeds)
@@ -399,10 +399,40 @@ class Platoon(StepListener):
             self._decel[vid] = float(conn.vehicle.getDecel(vid))
             self._speed_at_pick_up[vid] = max(float(conn.vehicle.getSpeed(vid)), 0.0)
             self._wheelbase[vid] = self._wheelbase_of(vid)
+            if self.yield_on_road:
+                self._end_at_stop(vid, t)
             self.ids.append(vid)
             self.slots.append(slot)
             self._event(t, vid, f"picked up (slot {slot})")
         self._rebuild(old_ids, old_slots)
+
+    def _end_at_stop(self, vid, t) -> None:
+        """A vehicle with a stop on the formation's route (a parking area, a bus stop, a
+        stop on the lane): the column's route ends before it (its front
+        :data:`STOP_LINE_MARGIN_M` before the stop's start), where the cars are handed back to
+        SUMO to drive on to their stops. (Measured before this: moved through a parking area,
+        the cars counted as parked there in SUMO while the platoon drove them on to the end
+        of the lane, where SUMO then kept them standing on the lane.)"""
+        f = self.formation
+        starts = {}
+        for arc, lane, _ in getattr(f, "lanes", ()):
+            if not lane.startswith(":"):
+                starts.setdefault(lane.rpartition("_")[0], arc)
+        for stop in self.conn.vehicle.getStops(vid):
+            edge = stop.lane.rpartition("_")[0]
+            if edge not in starts:
+                continue
+            end = starts[edge] + float(stop.startPos) - STOP_LINE_MARGIN_M
+            if end > f.arcs_m(t)[0].max() and end < self.road.end_m:
+                self.road.end_m = end
+                where = stop.stoppingPlaceID or "on the lane"
+                self._event(
+                    t,
+                    vid,
+                    f"the column ends before its stop at {stop.lane} {stop.startPos:.1f} m "
+                    f"({where})",
+                )
+            break  # its next stop only
 
     def _rebuild(self, old_ids, old_slots):
         """A new controller for the vehicles now controlled, carrying over Algorithm 1 state."""
@@ -605,7 +635,7 @@ class Platoon(StepListener):
                     continue
             else:
                 front = s[slot] + f.axle_ahead_m[slot] + self.length_m[k] / 2
-                if f.length_m - front > 1.5 or v[slot] > 0.05 or vid not in before_ids:
+                if self.road.end_m - front > 1.5 or v[slot] > 0.05 or vid not in before_ids:
                     continue
                 if np.hypot(*(q[k, :2] - before_q[before_ids.index(vid), :2])) > 0.3 * dt:
                     continue  # still moving

@@ -312,7 +312,8 @@ class YieldingReference:
       drivers do); one already stopping, or waiting for anything else, stops unless that takes more
       than twice its decel. So the slots behind a changing signal wait at the line while those past
       it go on;
-    * stops before the end of the route (the front 1 m short of the last lane's end);
+    * stops before the end of the route (the front 1 m short of ``end_m``: the last lane's
+      end, or where a :class:`Platoon` ends the route before a stop of its vehicles);
     * is reached from the current speed within the vehicle's accel and
       :data:`PLAN_DECEL_SHARE` of its decel (the car, which lags its reference a little,
       then stops within its decel); harder braking only when a safe speed forces it (counted
@@ -347,6 +348,8 @@ class YieldingReference:
         self.reform_leash_m = reform_leash_m
         self.reform_min_speed_mps = reform_min_speed_mps
         self.speed_mps = getattr(formation, "speed_mps", 0.0)  # the foremost slot's
+        # where the column's route ends (the formation's end; before a stop: Platoon)
+        self.end_m = float(getattr(formation, "length_m", np.inf))
         self.held_s = 0.0  # time the foremost slot's reference ran below the formation's speed
         self.splits = self.rejoins = self.forced_brakings = 0
         self.waiting: dict[int, str] = {}  # slot -> why it waits at a stop line now
@@ -508,7 +511,7 @@ class YieldingReference:
             ]
             # the end of the route: a planned stop
             # (and where the path formation stops the slot: its offset short of the end)
-            end = min(f.length_m - front[j] - 1.0, f.slot_stop_m[slots[j]] - s[j])
+            end = min(self.end_m - front[j] - 1.0, f.slot_stop_m[slots[j]] - s[j])
             caps.append(safe_speed(end, 0.0, dt, b))
             k = pred[j]
             if k >= 0:  # the platoon member ahead: its new speed is known, one step of reaction
@@ -563,7 +566,7 @@ class YieldingReference:
             # the farthest its front can come to stand, as far as it knows: behind what is in
             # its lane (after that one's own braking), the slot ahead, a line it waits at, the
             # end of the route
-            stand = [waits_at, f.length_m - 1.0]
+            stand = [waits_at, self.end_m - 1.0]
             if free[j] < look:
                 stand.append(
                     s[j]
