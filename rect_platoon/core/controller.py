@@ -199,7 +199,7 @@ class FormationController:
         p = self.params
         out = -np.column_stack([p.c1 * grad[:, 0], p.c1 * grad[:, 1], p.c2 * grad[:, 2]])
         limit = p.push_corner_speed_mps / self.agents.half_diagonal_m
-        out[:, 2] = np.clip(out[:, 2], -limit, limit)
+        out[:, 2] = np.minimum(np.maximum(out[:, 2], -limit), limit)
         return out
 
     def _pair_terms(self, q, i, j, sees_ij, sees_ji, grad, clearance, gap) -> np.ndarray:
@@ -449,7 +449,7 @@ class FormationController:
         if over.any():
             dq[over, :2] *= (reach[over] / lin[over])[:, None]
         turn = np.multiply(ag.max_turn_rate_radps, h, out=np.zeros(len(h)), where=h > 0)
-        dq[:, 2] = np.clip(dq[:, 2], -turn, turn)
+        dq[:, 2] = np.minimum(np.maximum(dq[:, 2], -turn), turn)
         # the guard: no point of agent i moves farther than bound_i
         bound = np.maximum(bound, 0.0)
         s = np.hypot(dq[:, 0], dq[:, 1]) + np.abs(dq[:, 2]) * r
@@ -574,7 +574,7 @@ class FormationController:
         reverse = ag.reverse[car] & ~(moving & ~pushed)
         v, kappa = nearest_twist(u, q[car, 2], wheelbase, km, p.car_heading_weight_m, reverse)
         turn_cap = ag.max_turn_rate_radps[car] / np.maximum(np.abs(v), 1e-12)
-        return v, np.clip(kappa, -turn_cap, turn_cap)
+        return v, np.minimum(np.maximum(kappa, -turn_cap), turn_cap)
 
     def _car_motion(self, t, q_car, h, v_want, kappa, bound, car):
         """Move the car-like agents ``car`` (a mask; t, h, bound theirs) along their arcs;

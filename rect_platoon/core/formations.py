@@ -284,6 +284,7 @@ class PathFormation:
         self._t_k = 0.0
         self._s_k = self.start_m + x
         self._v_k = np.full(self.n, self.speed_mps)
+        self._ref_at = None  # (t, q, qdot) of the last reference(t): a step asks it thrice
 
     def arcs_m(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(n,) arc lengths of the slots' references at time t, and their rates."""
@@ -308,6 +309,7 @@ class PathFormation:
         s[slots] -= change
         self._s_k, self._t_k = s, t
         self.axle_ahead_m[slots] += change
+        self._ref_at = None
 
     def set_speed(self, t: float, speed_mps: float) -> None:
         """From time t on, every slot's reference moves at ``speed_mps`` (a co-simulation
@@ -322,6 +324,7 @@ class PathFormation:
         self._s_k, _ = self.arcs_m(t)
         self._t_k = t
         self._v_k = v.copy()
+        self._ref_at = None
 
     def clear_distance_m(
         self, t, rects, circles, half_width_m, lookahead_m, stops_m=(), step_m=0.5
@@ -414,7 +417,7 @@ class PathFormation:
         heading = np.interp(s, ks, kh)
         if len(ks) < 2:
             return heading, np.zeros(s.shape)
-        k = np.clip(np.searchsorted(ks, s, side="right") - 1, 0, len(ks) - 2)
+        k = np.minimum(np.maximum(np.searchsorted(ks, s, side="right") - 1, 0), len(ks) - 2)
         span = ks[k + 1] - ks[k]
         inside = (s >= ks[0]) & (s < ks[-1]) & (span > 0)
         slope = np.where(inside, (kh[k + 1] - kh[k]) / np.where(span > 0, span, 1.0), 0.0)
@@ -423,7 +426,8 @@ class PathFormation:
     def centre_at(self, s):
         """Points of the polyline at arc lengths s (straight on beyond both ends), and d/ds."""
         s = np.asarray(s, dtype=float)
-        k = np.clip(np.searchsorted(self.arc, s, side="right") - 1, 0, len(self.seg_len) - 1)
+        k = np.searchsorted(self.arc, s, side="right") - 1  # np.clip is slow on small arrays
+        k = np.minimum(np.maximum(k, 0), len(self.seg_len) - 1)
         u = self.seg_dir[k]
         return self.points[k] + (s - self.arc[k])[..., None] * u, u
 
@@ -436,6 +440,9 @@ class PathFormation:
         the path, without slip up to the heading's blend at the path's vertices: half a
         vertex's turn on the line, more for a slot offset to the inside of a tight curve), so
         that a car can follow it closely."""
+        cached = self._ref_at
+        if cached is not None and cached[0] == t:
+            return cached[1].copy(), cached[2].copy()
         s, sdot = self.arcs_m(t)
         y = self.offsets[:, 1]
         a = self.axle_ahead_m
@@ -448,4 +455,5 @@ class PathFormation:
         dxy = dc + (a[:, None] * normal - y[:, None] * e) * dh[:, None]
         q = np.column_stack([xy, h + self.offsets[:, 2]])
         qd = np.column_stack([dxy * sdot[:, None], dh * sdot])
+        self._ref_at = (t, q.copy(), qd.copy())
         return q, qd

@@ -65,7 +65,8 @@ def point_rect(px, py, x, y, phi, length, width) -> PointRect:
     c, s = np.cos(phi), np.sin(phi)
     lx, ly = to_body(px, py, x, y, phi)
     hb, ha = np.asarray(length) / 2, np.asarray(width) / 2
-    qx, qy = np.clip(lx, -hb, hb), np.clip(ly, -ha, ha)
+    qx = np.minimum(np.maximum(lx, -hb), hb)  # np.clip is slow on small arrays
+    qy = np.minimum(np.maximum(ly, -ha), ha)
     fx, fy = lx - qx, ly - qy  # [11], [12] with their signs kept for the direction
     dist = np.hypot(fx, fy)
     safe = np.where(dist > 0, dist, 1.0)

@@ -31,7 +31,7 @@ def smooth_step(x, a: float, b: float, p: int = 2):
     differentiable: h = int_a^x f(t-a) f(b-t) dt / int_a^b f(t-a) f(b-t) dt with f(t) = t^p.
     """
     coef, norm = _step_coefficients(p)
-    u = np.clip((np.asarray(x, dtype=float) - a) / (b - a), 0.0, 1.0)
+    u = np.minimum(np.maximum((np.asarray(x, dtype=float) - a) / (b - a), 0.0), 1.0)
     # h(u) = 1 - h(1 - u): evaluate the polynomial on the half near 0, where it is accurate,
     # so h stays within [0, 1] and increasing up to b
     lo = np.minimum(u, 1.0 - u)
@@ -44,7 +44,7 @@ def smooth_step_derivative(x, a: float, b: float, p: int = 2):
     _, norm = _step_coefficients(p)
     u = (np.asarray(x, dtype=float) - a) / (b - a)
     inside = (u > 0) & (u < 1)
-    uc = np.clip(u, 0.0, 1.0)
+    uc = np.minimum(np.maximum(u, 0.0), 1.0)
     return np.where(inside, uc**p * (1 - uc) ** p / norm / (b - a), 0.0)
 
 

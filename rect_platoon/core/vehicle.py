@@ -140,13 +140,13 @@ def limited_speed(v_now, v_want, h, max_speed, max_accel, max_decel) -> np.ndarr
     """The rear axle's speed at the end of a sub-step of length h, its speed held within
     max_speed, its change within max_accel (speeding up) and max_decel (slowing down); it
     reaches zero before it changes direction (never through zero within one sub-step)."""
-    v_want = np.clip(v_want, -max_speed, max_speed)
+    v_want = np.minimum(np.maximum(v_want, -max_speed), max_speed)
     up = max_accel * h
     down = max_decel * h
     pos, neg = v_now > 0, v_now < 0
     hi = np.where(pos, v_now + up, np.where(neg, np.minimum(v_now + down, 0.0), up))
     lo = np.where(pos, np.maximum(v_now - down, 0.0), np.where(neg, v_now - up, -up))
-    return np.clip(v_want, lo, hi)
+    return np.minimum(np.maximum(v_want, lo), hi)
 
 
 PARK_LATERAL_TOL_M = 0.05  # a parked car is done within this of its slot's line ...

@@ -379,7 +379,7 @@ class YieldingReference:
 
     def speed_limit(self, arc_m) -> np.ndarray:
         """The speed limit of the lane the route runs on at arc lengths ``arc_m``."""
-        k = np.clip(np.searchsorted(self._lane_start, arc_m, side="right") - 1, 0, None)
+        k = np.maximum(np.searchsorted(self._lane_start, arc_m, side="right") - 1, 0)
         return self._lane_limit[k]
 
     def regulate(
@@ -464,8 +464,8 @@ class YieldingReference:
         # (accel, max speed), so across lanes it falls back in a turn and catches up after
         _, kappa = f.heading_at(s)
         _, kappa_next = f.heading_at(s + v * dt)
-        c_now = np.clip(1.0 - y * kappa, 0.2, None)
-        scale = np.clip(1.0 - y * kappa_next, 0.2, None)
+        c_now = np.maximum(1.0 - y * kappa, 0.2)
+        scale = np.maximum(1.0 - y * kappa_next, 0.2)
         inside = np.zeros(len(slots), dtype=bool)
         for _, link in f.links:
             inside |= (front > link.stop_m) & (centre - L / 2 < link.exit_m)
