@@ -44,6 +44,7 @@ CAR_LEASH_M = 3.0
 # Choice: a car's front this near a place where a long vehicle's body will swing into its lane,
 # at the time it does, is in its way
 SWING_MARGIN_M = 2.0
+SWING_LANE_M = 40.0  # how far behind and ahead of a car its lane is looked at for long vehicles
 OTHERS_DECEL_MPS2 = 4.5  # how hard another road user ahead is taken to brake (SUMO's default)
 # Choice: a car waiting at a junction stops with its front this far before the stop line, so
 # that SUMO maps it onto its approach lane, not into the junction (measured: at 0.5 m a car
@@ -619,21 +620,34 @@ class YieldingReference:
     def _swing_blocks(self, t, f, ref, swings, slots, L, W, look, dec, car_q) -> np.ndarray:
         """How far ahead of each slot's reference a long vehicle's body will cut into its
         lane (:meth:`regulate`'s ``swings``; ``look`` where none does). Only a vehicle whose
-        front is ahead of the car's front, or that is faster (it overtakes: the car lets it by),
-        counts (a slower one behind passes behind it), only where the
+        front is ahead of the car's front, or that is faster and not in its lane (it overtakes:
+        the car lets it by), counts (a slower one behind passes behind it; one following in the
+        lane keeps behind it), only where the
         car, going on at its reference's speed, would be there by then (its front within
         :data:`SWING_MARGIN_M` of that place at that time), and only where it can still stop
         before that place at its planned decel: a car that can no longer stop goes on (as at a
         yellow light) rather than stand where the body will cut."""
         rows, info = swings
         bus_front, tau, bus_speed = info[:, :2], info[:, 2], info[:, 3]
+        s, v = f.arcs_m(t)
+        centre = s + getattr(f, "axle_ahead_m", np.zeros(f.n))
+        # where each vehicle's front is along each slot's lane: its arc and its distance
+        # from the lane's line (sampled every metre within SWING_LANE_M of the car)
         q_car = ref[slots] if car_q is None else np.asarray(car_q, float)
         u = np.stack([np.cos(q_car[:, 2]), np.sin(q_car[:, 2])], axis=-1)
         car_front = q_car[:, :2] + 0.5 * L[:, None] * u
-        s, v = f.arcs_m(t)
-        ahead = ((bus_front[:, None, :] - car_front[None]) * u[None]).sum(-1) > 0  # (k, slots)
-        ahead |= bus_speed[:, None] > v[slots][None] + 0.5  # it overtakes: let it by
-        centre = s + getattr(f, "axle_ahead_m", np.zeros(f.n))
+        arcs = s[slots, None] + np.arange(-SWING_LANE_M, SWING_LANE_M + 0.5, 1.0)[None]
+        c, _ = f.centre_at(arcs)
+        h, _ = f.heading_at(arcs)
+        y = f.offsets[slots, 1][:, None]
+        line = np.stack([c[..., 0] - y * np.sin(h), c[..., 1] + y * np.cos(h)], axis=-1)
+        d_bus = np.hypot(*(bus_front[:, None, None, :] - line[None]).transpose(3, 0, 1, 2))
+        k_bus = np.argmin(d_bus, axis=2)  # (k, slots)
+        k_car = np.argmin(np.hypot(*(car_front[:, None, :] - line).transpose(2, 0, 1)), axis=1)
+        ahead = k_bus > k_car[None]
+        in_lane = np.take_along_axis(d_bus, k_bus[..., None], axis=2)[..., 0] < W[None]
+        # one behind that is faster overtakes: let it by; not one following in the lane
+        ahead |= (bus_speed[:, None] > v[slots][None] + 0.5) & ~in_lane
         out = np.full(f.n, look)
         for when in np.unique(tau):
             k = tau == when
