@@ -301,6 +301,31 @@ def test_car_antipodal_swaps_arrive(n, tmp_path):
     assert summary["formation_time_s"] is not None, "a car did not arrive"
 
 
+def _narrow_passage(step_s, model="bicycle"):
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "narrow_passage.toml"
+    raw = tomllib.loads(path.read_text())
+    raw["agents"]["model"] = model
+    return build(raw, str(path)).with_overrides(step_s=step_s)
+
+
+@pytest.mark.parametrize("step_s", [0.05, 0.5])
+def test_narrow_passage(step_s, tmp_path):
+    """scenarios/narrow_passage.toml (a 2 m gap between two parked cars, three 1.8 m wide
+    cars through it to goals beyond): never an overlap by shapely, whether they get through
+    or not; and all three should arrive (issue 12's liveness goal: not met yet, so an
+    expected failure, reported as such until it is met)."""
+    summary = run(_narrow_passage(step_s), tmp_path).summary
+    aa, ao = min_gaps(tmp_path)
+    assert aa > 0 and ao > 0, (aa, ao)
+    if summary["formation_time_s"] is None:
+        pytest.xfail(
+            "issue 12: not live yet (measured at stop 13, 40 s: 1 of 3 cars through at 0.05 s, "
+            "0 at 0.5 s, 2 by 60 s; holonomic agents 1 of 3): the obstacle potentials make the "
+            "gap a hill the goal term does not climb, and the escapes go round one parked car "
+            "into the other"
+        )
+
+
 def test_car_compare_script_runs(tmp_path):
     # scripts/car_compare.py, the side-by-side table of docs/cars.md, at a tiny size
     import subprocess
