@@ -31,7 +31,6 @@ DEFAULT_MAX_CURVATURE_1PM = float(np.tan(DEFAULT_MAX_STEER_RAD) / DEFAULT_WHEELB
 PATH_CURVATURE_SHARE = 0.8
 PLAN_DECEL_SHARE = 0.8  # Choice: a road reference brakes at this share of the vType's decel
 PRIORITY_STATES = "GMO"  # SUMO link states with priority: green, major, no signal (major)
-FOE_STARTING_M = 15.0  # a foe with priority standing this near its line is about to go
 FOE_WAITING_S = 3.0  # a foe that has stood this long inside the junction waits for us
 FOE_TIME_GAP_S = 1.0  # the gap a car on a minor link leaves before a foe (SUMO's jmTimegapMinor)
 FOE_HALF_WIDTH_M = 1.25  # a foe's half width where its conflict with a link is placed (a bus)
@@ -297,22 +296,24 @@ class YieldingReference:
       Krauss's safe speed (:func:`safe_speed`) with ``headway_s`` of reaction, at the
       vehicle's decel, ``standstill_gap_m`` behind it; behind the slot ahead (a platoon member
       whose reference it knows) with one step of reaction instead;
+    * stays behind where a long vehicle's body will swing into its lane in a bend
+      (:meth:`_swing_blocks`, from ``Surroundings.swings``);
     * stops at a junction's stop line when it may not enter. Each slot asks about its own lane's
       link (:meth:`Link.for_offset`). It may not enter when the link shows red, yellow or
-      red-yellow; when it is a minor link (``g``, ``m``, ``o``, ``s``, ``=``) and a foe is coming
-      (:meth:`_foe_coming`); or when the junction could not be left: the lane after it has no room
-      for the car (the back of its last vehicle, plus that vehicle's braking distance, is less than
-      the car's length plus ``standstill_gap_m`` from the lane's start, or a person walks on it
-      there; a platoon member driving on does not count, but the car may not enter where it would
-      come to stand inside the junction behind the column ahead of it, as far as the references know
-      where that stops), a vehicle stands on the link's internal lanes, a person is on a crossing
-      the link crosses, or a person about to step onto one would come within half a vehicle width
-      plus 1 m of the route through the junction in the time the car needs to clear it. A waiting
-      car stops :data:`STOP_LINE_MARGIN_M` before the line. When a signal changes, a slot that could
-      stop before the line only beyond its vType decel goes on (the yellow dilemma, as SUMO's
-      drivers do); one already stopping, or waiting for anything else, stops unless that takes more
-      than twice its decel. So the slots behind a changing signal wait at the line while those past
-      it go on;
+      red-yellow; when it is a minor link (``g``, ``m``, ``o``, ``s``, ``=``) and the car must give
+      way to a foe (:meth:`_gives_way`); or when the junction could not be left: the lane after it
+      has no room for the car (the back of its last vehicle, plus that vehicle's braking distance,
+      is less than the car's length plus ``standstill_gap_m`` from the lane's start, or a person
+      walks on it there; a platoon member driving on does not count, but the car may not enter where
+      it would come to stand inside the junction behind the column ahead of it, as far as the
+      references know where that stops), a vehicle stands on the link's internal lanes, a person is
+      on a crossing the link crosses, or a person about to step onto one would come within half a
+      vehicle width plus 1 m of the route through the junction in the time the car needs to clear
+      it. A waiting car stops :data:`STOP_LINE_MARGIN_M` before the line. When a signal changes, a
+      slot that could stop before the line only beyond its vType decel goes on (the yellow dilemma,
+      as SUMO's drivers do); one already stopping, or waiting for anything else, stops unless that
+      takes more than twice its decel. So the slots behind a changing signal wait at the line while
+      those past it go on;
     * stops before the end of the route (the front 1 m short of ``end_m``: the last lane's
       end, or where a :class:`Platoon` ends the route before a stop of its vehicles);
     * is reached from the current speed within the vehicle's accel and
@@ -620,13 +621,13 @@ class YieldingReference:
     def _swing_blocks(self, t, f, ref, swings, slots, L, W, look, dec, car_q) -> np.ndarray:
         """How far ahead of each slot's reference a long vehicle's body will cut into its
         lane (:meth:`regulate`'s ``swings``; ``look`` where none does). Only a vehicle whose
-        front is ahead of the car's front, or that is faster and not in its lane (it overtakes:
-        the car lets it by), counts (a slower one behind passes behind it; one following in the
-        lane keeps behind it), only where the
-        car, going on at its reference's speed, would be there by then (its front within
-        :data:`SWING_MARGIN_M` of that place at that time), and only where it can still stop
-        before that place at its planned decel: a car that can no longer stop goes on (as at a
-        yellow light) rather than stand where the body will cut."""
+        front is ahead of the car's front along its lane, or that is faster and not in its lane
+        (it overtakes: the car lets it by), counts (a slower one behind passes behind it; one
+        following in the lane keeps behind it); only where the car, going on at its
+        reference's speed, would be there by then (its front within :data:`SWING_MARGIN_M` of
+        that place at that time); and only where it can still stop before that place at its
+        planned decel: a car that can no longer stop goes on (as at a yellow light) rather than
+        stand where the body will cut."""
         rows, info = swings
         bus_front, tau, bus_speed = info[:, :2], info[:, 2], info[:, 3]
         s, v = f.arcs_m(t)
@@ -723,14 +724,15 @@ class YieldingReference:
 
     def _conflicts(self, conn, link, width) -> tuple:
         """Where the link crosses or merges with each foe connection (cached): the foe
-        vehicles' lanes to watch, each as (lane, via, offset_m, Conflict-like tuple). ``via``
-        is the first internal lane of the foe's connection when ``lane`` is its approach lane
-        (a vehicle there takes that connection only if its next link's via is it), else "";
+        vehicles' lanes to watch, each as (lane, via, offset_m, conflict). ``via`` is the
+        first internal lane of the foe's connection when ``lane`` is its approach lane (a
+        vehicle there takes that connection only if its next link's via is it), else "";
         ``offset_m`` is the distance from ``lane``'s end (approach) or start (internal) to the
-        foe lane's start along the foe's way. The conflict: (ego_in_m, ego_out_m) along this
-        link's internal lanes from its stop line, where a car of ``width`` on it overlaps the
-        band of the foe lane (:data:`FOE_HALF_WIDTH_M` plus :data:`CONFLICT_MARGIN_M` either
-        side); (foe_in_m, foe_out_m) along the foe lane, where the foe's band overlaps ours."""
+        foe lane's start along the foe's way. The conflict is (ego_in_m, ego_out_m, foe_in_m,
+        foe_out_m): along this link's internal lanes from its stop line, where a car of
+        ``width`` on it overlaps the band of the foe lane (:data:`FOE_HALF_WIDTH_M` plus
+        :data:`CONFLICT_MARGIN_M` either side); along the foe lane, where the foe's band
+        overlaps ours."""
         if link in self._foes:
             return self._foes[link]
         if not link.vias:  # a network without internal lanes: no geometry to place it by
@@ -771,10 +773,11 @@ class YieldingReference:
         return self._foes[link]
 
     def _foe_windows(self, conn, link, width, own) -> list:
-        """The foes of a minor link now, each as (ego_in_m, ego_out_m, t_in_s, t_out_s): the
-        stretch of the link (from its stop line) a foe vehicle crosses, and the time window it
-        will be there. A moving foe keeps its speed; a foe standing with priority that is about
-        to go (it has stood less than :data:`FOE_WAITING_S`, before its line or inside the
+        """The foes of a minor link now, each as (ego_in_m, ego_out_m, t_in_s, t_out_s,
+        brake_s): the stretch of the link (from its stop line) a foe vehicle crosses, the time
+        window it will be there, and its braking distance over its speed (0 standing). A
+        moving foe keeps its speed; a foe standing with priority that is about to go (it has
+        stood less than :data:`FOE_WAITING_S`, before its line or inside the
         junction) starts at its accel. Not counted: the platoon's own vehicles, a foe that has
         stood :data:`FOE_WAITING_S` (it waits, for this car among others: a left turner at its
         waiting point, say), a foe standing at a line it must wait at itself (red, a minor link:
