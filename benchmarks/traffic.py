@@ -929,7 +929,9 @@ def _benchmark(a, nets, out: Path) -> int:
               f"{met}/{len(targets)}" + (f" (not: {missed})" if missed else ""))  # fmt: skip
         summary[net.name] = {"leader_ratio": lr, "last_ratio": cr, "targets": targets}
     print(f"\nwall time {wall:.0f} s")
-    if not a.smoke:
+    if a.smoke or len(nets) < len(NETWORKS):
+        print(f"not written: {RESULTS.relative_to(ROOT)} holds the full run of every network")
+    else:
         RESULTS.write_text(json.dumps({"wall_s": wall, "networks": per_net, "ratios": summary},
                                       indent=1, default=str) + "\n")  # fmt: skip
         print(f"written {RESULTS.relative_to(ROOT)}")
