@@ -4,6 +4,7 @@ traffic rules that reference keeps (it slows for what is in its lanes and stops 
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -235,6 +236,12 @@ def safe_speed(gap_m, leader_speed_mps, reaction_s, decel_mps2):
     brakes at ``decel_mps2`` stays behind a leader ``gap_m`` ahead that brakes as hard from
     ``leader_speed_mps``: v tau + v^2 / 2b <= gap + v_l^2 / 2b (Krauss's safe speed, with
     the leader's decel equal to one's own)."""
+    args = (gap_m, leader_speed_mps, reaction_s, decel_mps2)
+    if all(isinstance(a, (float, int)) for a in args):  # one car: plain floats are faster
+        b, tau = float(decel_mps2), float(reaction_s)
+        g = 0.0 if gap_m < 0 else float(gap_m)
+        vl = 0.0 if leader_speed_mps < 0 else float(leader_speed_mps)
+        return b * (-tau + math.sqrt(tau * tau + 2.0 * g / b + (vl / b) ** 2))
     b = np.asarray(decel_mps2, dtype=float)
     g = np.maximum(np.asarray(gap_m, dtype=float), 0.0)
     vl = np.maximum(np.asarray(leader_speed_mps, dtype=float), 0.0)
@@ -363,6 +370,7 @@ class YieldingReference:
         self._foes: dict[Link, tuple] = {}
         self._foe_still_since: dict = {}  # a standing foe -> since when
         self._windows: dict = {}  # link -> its foes' windows, this step
+        self._links_arcs = None
         self._windows_at = None
         lanes = getattr(formation, "lanes", ())
         self._lane_start = np.array([x[0] for x in lanes] or [0.0])
@@ -464,13 +472,12 @@ class YieldingReference:
         # a slot y to the left of the route's line moves (1 - y kappa) times the line's arc
         # speed: in a turn the outer slot's reference drives faster, within its own limits
         # (accel, max speed), so across lanes it falls back in a turn and catches up after
-        _, kappa = f.heading_at(s)
-        _, kappa_next = f.heading_at(s + v * dt)
+        _, both = f.heading_at(np.concatenate([s, s + v * dt]))
+        kappa, kappa_next = both[: len(s)], both[len(s) :]
         c_now = np.maximum(1.0 - y * kappa, 0.2)
         scale = np.maximum(1.0 - y * kappa_next, 0.2)
-        inside = np.zeros(len(slots), dtype=bool)
-        for _, link in f.links:
-            inside |= (front > link.stop_m) & (centre - L / 2 < link.exit_m)
+        stops, exits = self._link_arcs()
+        inside = ((front[:, None] > stops) & ((centre - L / 2)[:, None] < exits)).any(axis=1)
         order = np.argsort(-x, kind="stable")  # front to back
         pred = np.full(len(slots), -1)
         for rank, j in enumerate(order):
@@ -523,9 +530,8 @@ class YieldingReference:
                     g = car_back[k] - front[j] - self.standstill_gap_m
                     caps.append(safe_speed(g, car_v[k], dt, b))
             waits_at = np.inf
-            for _, base in f.links:
-                if not (front[j] - 0.01 < base.stop_m < front[j] + look):
-                    continue
+            ahead = np.flatnonzero((stops > front[j] - 0.01) & (stops < front[j] + look))
+            for base in (f.links[i][1] for i in ahead):
                 link = base.for_offset(y[j])
                 if link not in checked:
                     checked[link] = self._may_not_enter(
@@ -617,6 +623,16 @@ class YieldingReference:
         if self.speed_mps < f.speed_mps - 1e-9:
             self.held_s += dt
         return events
+
+    def _link_arcs(self):
+        """The stop-line and exit arcs of the formation's links, as arrays (cached)."""
+        if self._links_arcs is None:
+            links = getattr(self.formation, "links", ())
+            self._links_arcs = (
+                np.array([link.stop_m for _, link in links], dtype=float),
+                np.array([link.exit_m for _, link in links], dtype=float),
+            )
+        return self._links_arcs
 
     def _swing_blocks(self, t, f, ref, swings, slots, L, W, look, dec, car_q) -> np.ndarray:
         """How far ahead of each slot's reference a long vehicle's body will cut into its
