@@ -199,6 +199,28 @@ def test_neighbour_pairs_are_exactly_the_pairs_within_range(n):
     assert np.array_equal(i, ri) and np.array_equal(j, rj) and np.allclose(d, rd)
 
 
+@pytest.mark.parametrize("rects", [True, False])
+@pytest.mark.parametrize("n_agents, n_obstacles", [(4, 90), (30, 100), (200, 50), (1, 1)])
+def test_obstacle_candidates_every_pair_and_trees_agree(n_agents, n_obstacles, rects, monkeypatch):
+    """Few pairs are tested all at once, many through two k-d trees: the same pairs, in the
+    same order, either way."""
+    from rect_platoon.core import neighbours
+
+    rng = np.random.default_rng(n_agents * 1000 + n_obstacles)
+    q = np.column_stack([rng.uniform(0, 80, (n_agents, 2)), np.zeros(n_agents)])
+    reach = rng.uniform(5, 15, n_agents)
+    xy = rng.uniform(0, 80, (n_obstacles, 2))
+    obs = (np.column_stack([xy, rng.uniform(-3, 3, n_obstacles),
+                            rng.uniform(1, 9, (n_obstacles, 2))])
+           if rects else np.column_stack([xy, rng.uniform(0.2, 3, n_obstacles)]))  # fmt: skip
+    monkeypatch.setattr(neighbours, "BRUTE_FORCE_PAIRS", 10**9)
+    a1, o1 = obstacle_candidates(q, reach, obs, rects)
+    monkeypatch.setattr(neighbours, "BRUTE_FORCE_PAIRS", -1)
+    a2, o2 = obstacle_candidates(q, reach, obs, rects)
+    assert np.array_equal(a1, a2) and np.array_equal(o1, o2)
+    assert a1.dtype == a2.dtype == np.int64
+
+
 def test_obstacle_candidates_contain_every_obstacle_within_reach():
     rng = np.random.default_rng(3)
     q = np.column_stack([rng.uniform(0, 100, (200, 2)), np.zeros(200)])

@@ -1,4 +1,5 @@
-"""Who can see whom: neighbour and obstacle candidates in about N log N (k-d trees).
+"""Who can see whom: neighbour and obstacle candidates in about N log N (k-d trees; every pair
+at once where there are few).
 
 Nothing here builds an N x N (or N x M) array: scipy's cKDTree returns only the pairs within a
 distance. (A compiled cell list was measured too: 0.36 ms against the tree's 0.43 ms for 1000
@@ -10,6 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.spatial import cKDTree
+
+# Choice: up to this many agent-obstacle pairs the candidates are found by testing every pair
+# (measured: 4 cars and 90 vehicles in fokr_bs_demo, two k-d trees cost more than the test)
+BRUTE_FORCE_PAIRS = 4096
 
 
 def neighbour_pairs(xy: np.ndarray, radius_m: float):
@@ -43,6 +48,13 @@ def obstacle_candidates(q: np.ndarray, reach_m: np.ndarray, obstacles: np.ndarra
         bound = np.hypot(obstacles[:, 3], obstacles[:, 4]) / 2
     else:
         bound = obstacles[:, 2]
+    if len(q) * len(obstacles) <= BRUTE_FORCE_PAIRS:
+        # few agents or few obstacles (a platoon in a street): every pair at once is cheaper
+        # than two trees; the same test, so the same pairs, already agent-major
+        dx = q[:, None, 0] - obstacles[None, :, 0]
+        dy = q[:, None, 1] - obstacles[None, :, 1]
+        ai, ok = np.nonzero(np.sqrt(dx * dx + dy * dy) <= reach_m[:, None] + bound[None, :])
+        return ai.astype(np.int64), ok.astype(np.int64)
     cut = float(reach_m.max() + bound.max())
     found = _tree(q[:, :2]).sparse_distance_matrix(
         _tree(obstacles[:, :2]), cut, output_type="ndarray"
