@@ -145,3 +145,51 @@ def test_safe_speed_stops_within_the_gap():
         assert own <= gap + leader + 1e-9
         assert abs(own - (gap + leader)) < 1e-6  # the largest such speed
     assert float(safe_speed(0.0, 0.0, 0.1, 4.5)) == 0.0
+
+
+def test_safe_speed_on_floats_and_arrays_agree():
+    # one car's speeds go through plain floats (math), several through numpy: the same values
+    from rect_platoon.sumo_bridge.route import safe_speed
+
+    rng = np.random.default_rng(1)
+    gap, vl = rng.uniform(-5, 60, 200), rng.uniform(-1, 20, 200)
+    tau, b = rng.uniform(0.05, 1.5, 200), rng.uniform(1.0, 9.0, 200)
+    many = safe_speed(gap, vl, tau, b)
+    one = [
+        safe_speed(float(g), float(w), float(t), float(d)) for g, w, t, d in zip(gap, vl, tau, b)
+    ]
+    assert np.array_equal(many, np.array(one))
+
+
+def _swing_case(bus_front, bus_speed, speed_mps=8.0):
+    """One car's slot on a straight road along +x (its reference's centre at x = 0), and a
+    16 m bus's body predicted 1.5 s ahead 14-30 m ahead, its right side at y = 1.0 (within
+    the lane's band: half the car's width plus 0.5 m); the bus's front now at ``bus_front``,
+    driving at ``bus_speed``. Returns how far ahead the slot must stop (30 m: not at all)."""
+    from rect_platoon.core.formations import Formation, PathFormation
+    from rect_platoon.sumo_bridge.route import YieldingReference
+
+    f = PathFormation(Formation("column", 1), [(-100.0, 0.0), (200.0, 0.0)], speed_mps,
+                      start_m=100.0)  # fmt: skip
+    road = YieldingReference(f)
+    ref, _ = f.reference(0.0)
+    rows = np.array([[22.0, 2.3, 0.0, 16.0, 2.55]])
+    info = np.array([[bus_front[0], bus_front[1], 1.5, bus_speed]])
+    out = road._swing_blocks(
+        0.0, f, ref, (rows, info), np.array([0]), np.array([4.5]), np.array([1.8]), 30.0,
+        np.array([0.8 * 4.5]), ref[[0]],
+    )  # fmt: skip
+    return float(out[0])
+
+
+def test_swing_rule_which_buses_hold_a_car_back():
+    """The slot stops short of where a bus's body will cut into its lane when the bus is ahead
+    of the car, or overtakes it in the next lane; not for a faster one behind in its own lane
+    (it follows), not for a slower one behind in the next lane, and not when the car could
+    no longer stop short of that place."""
+    blocked = _swing_case((10.0, 3.2), 11.0)  # overtaking in the next lane
+    assert 12.0 < blocked < 14.0  # before the body's near end at 14 m
+    assert _swing_case((30.0, 3.2), 5.0) == blocked  # ahead in the next lane, slower
+    assert _swing_case((-10.0, 0.0), 11.0) == 30.0  # behind in the car's own lane, faster
+    assert _swing_case((-10.0, 3.2), 5.0) == 30.0  # behind in the next lane, slower
+    assert _swing_case((10.0, 3.2), 11.0, speed_mps=14.0) == 30.0  # too fast to stop short
