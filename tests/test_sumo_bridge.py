@@ -176,8 +176,8 @@ def _swing_case(bus_front, bus_speed, speed_mps=8.0):
     rows = np.array([[22.0, 2.3, 0.0, 16.0, 2.55]])
     info = np.array([[bus_front[0], bus_front[1], 1.5, bus_speed]])
     out = road._swing_blocks(
-        0.0, f, ref, (rows, info), np.array([0]), np.array([4.5]), np.array([1.8]), 30.0,
-        np.array([0.8 * 4.5]), ref[[0]],
+        0.0, f, ref, (rows, info), np.array([0]), *f.arcs_m(0.0), np.array([4.5]),
+        np.array([1.8]), 30.0, np.array([0.8 * 4.5]), ref[[0]],
     )  # fmt: skip
     return float(out[0])
 

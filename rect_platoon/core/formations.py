@@ -367,11 +367,7 @@ class PathFormation:
         s_slot, _ = self.arcs_m(t)
         ahead = np.arange(step_m, lookahead_m + step_m / 2, step_m)
         s = s_slot[:, None] + ahead[None, :]  # (n, m)
-        y = self.offsets[:, 1][:, None]
-        c, _ = self.centre_at(s)
-        h, _ = self.heading_at(s)
-        px = c[..., 0] - y * np.sin(h)
-        py = c[..., 1] + y * np.cos(h)
+        px, py, h = self.lane_line(s, self.offsets[:, 1][:, None])
         # only what is ahead of a slot's reference blocks it: a vehicle beside or behind it
         # (queued behind the platoon, waiting in the junction it turns through) does not
         if ref is None:
@@ -409,6 +405,14 @@ class PathFormation:
             speed = velocity[who, 0] * np.cos(hh) + velocity[who, 1] * np.sin(hh)
         free = np.where(first < len(ahead), first * step_m, lookahead_m)
         return free, np.where(first < len(ahead), speed, 0.0)
+
+    def lane_line(self, s, y):
+        """Points at arc lengths ``s`` of the line ``y`` to the left of the path (a slot's lane
+        at its lateral offset; broadcast together), as x, y arrays, and the path's heading
+        there."""
+        c, _ = self.centre_at(s)
+        h, _ = self.heading_at(s)
+        return c[..., 0] - y * np.sin(h), c[..., 1] + y * np.cos(h), h
 
     def heading_at(self, s):
         """The continuous path heading at arc lengths s, and its derivative d heading / ds."""

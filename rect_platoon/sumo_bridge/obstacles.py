@@ -314,7 +314,7 @@ class Surroundings:
             trail = self._trails.get(vid)
             if trail is None or self._trail_at.get(vid) != self._gathers:
                 continue
-            x, y, h, length, width = obstacles.rects[k]
+            length, width = obstacles.rects[k, 3:5]
             speed = float(np.hypot(*obstacles.rect_velocity[k]))
             if speed < 0.5:
                 continue
@@ -322,10 +322,11 @@ class Surroundings:
                 ahead = self._lane_ahead(vid)
             except sumo_exceptions():
                 continue
-            front = np.asarray(trail[-1], float)
-            way = np.vstack([np.asarray(trail, float), ahead]) if len(ahead) else np.asarray(trail)
+            came = np.asarray(trail, float)
+            front = came[-1]
+            way = np.vstack([came, ahead]) if len(ahead) else came
             line = shapely.LineString(way)
-            s_now = shapely.LineString(np.asarray(trail, float)).length
+            s_now = shapely.LineString(came).length
             f_pts = shapely.get_coordinates(
                 shapely.line_interpolate_point(line, s_now + speed * taus)
             )

@@ -190,6 +190,7 @@ class Platoon(StepListener):
         self._speed_at_pick_up: dict[str, float] = {}
         self._wheelbase: dict[str, float] = {}
         self.handed_back: list[str] = []
+        self._edges: list[tuple[float, str]] | None = None  # see _route_edges
         self._slot_of: dict[str, int] = {}
         self._read_q: tuple[list[str], np.ndarray] = ([], np.zeros((0, 3)))
         self._prev_read: tuple[list[str], np.ndarray] = ([], np.zeros((0, 3)))
@@ -415,9 +416,8 @@ class Platoon(StepListener):
         of the lane, where SUMO then kept them standing on the lane.)"""
         f = self.formation
         starts = {}
-        for arc, lane, _ in getattr(f, "lanes", ()):
-            if not lane.startswith(":"):
-                starts.setdefault(lane.rpartition("_")[0], arc)
+        for arc, edge in self._route_edges():
+            starts.setdefault(edge, arc)
         for stop in self.conn.vehicle.getStops(vid):
             edge = stop.lane.rpartition("_")[0]
             if edge not in starts:
@@ -433,6 +433,17 @@ class Platoon(StepListener):
                     f"({where})",
                 )
             break  # its next stop only
+
+    def _route_edges(self) -> list[tuple[float, str]]:
+        """The formation's route as (arc where it starts, edge) of its normal lanes, in order
+        (cached: the route does not change)."""
+        if self._edges is None:
+            self._edges = [
+                (arc, lane.rpartition("_")[0])
+                for arc, lane, _ in getattr(self.formation, "lanes", ())
+                if not lane.startswith(":")
+            ]
+        return self._edges
 
     def _rebuild(self, old_ids, old_slots):
         """A new controller for the vehicles now controlled, carrying over Algorithm 1 state."""
@@ -614,7 +625,7 @@ class Platoon(StepListener):
         driver then follows the car ahead as it does any). A car inside a junction waits until
         it is on a road."""
         f = self.formation
-        edges = [lane.rpartition("_")[0] for _, lane, _ in f.lanes if not lane.startswith(":")]
+        edges = [edge for _, edge in self._route_edges()]
         if not edges:
             return
         s, v = f.arcs_m(t)

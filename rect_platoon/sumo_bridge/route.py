@@ -453,7 +453,9 @@ class YieldingReference:
             ref=ref,
         )
         if swings is not None and len(swings[0]):
-            swing_free = self._swing_blocks(t, f, ref, swings, slots, L, W, look, dec, car_q)
+            swing_free = self._swing_blocks(
+                t, f, ref, swings, slots, s_all[slots], v_all[slots], L, W, look, dec, car_q
+            )
             v_block = np.where(swing_free < free, 0.0, v_block)  # a place, not a mover
             free = np.minimum(free, swing_free)
         free, v_block = free[slots], v_block[slots]
@@ -634,9 +636,10 @@ class YieldingReference:
             )
         return self._links_arcs
 
-    def _swing_blocks(self, t, f, ref, swings, slots, L, W, look, dec, car_q) -> np.ndarray:
+    def _swing_blocks(self, t, f, ref, swings, slots, s, v, L, W, look, dec, car_q) -> np.ndarray:
         """How far ahead of each slot's reference a long vehicle's body will cut into its
-        lane (:meth:`regulate`'s ``swings``; ``look`` where none does). Only a vehicle whose
+        lane (:meth:`regulate`'s ``swings``; ``look`` where none does; ``s``, ``v``: the
+        slots' arcs and speeds at t, the other arguments per slot too). Only a vehicle whose
         front is ahead of the car's front along its lane, or that is faster and not in its lane
         (it overtakes: the car lets it by), counts (a slower one behind passes behind it; one
         following in the lane keeps behind it); only where the car, going on at its
@@ -646,25 +649,22 @@ class YieldingReference:
         stand where the body will cut."""
         rows, info = swings
         bus_front, tau, bus_speed = info[:, :2], info[:, 2], info[:, 3]
-        s, v = f.arcs_m(t)
-        centre = s + getattr(f, "axle_ahead_m", np.zeros(f.n))
+        # how far each car's front is ahead of its slot's arc (its centre the axle offset on)
+        front_ahead = getattr(f, "axle_ahead_m", np.zeros(f.n))[slots] + L / 2
         # where each vehicle's front is along each slot's lane: its arc and its distance
         # from the lane's line (sampled every metre within SWING_LANE_M of the car)
         q_car = ref[slots] if car_q is None else np.asarray(car_q, float)
         u = np.stack([np.cos(q_car[:, 2]), np.sin(q_car[:, 2])], axis=-1)
         car_front = q_car[:, :2] + 0.5 * L[:, None] * u
-        arcs = s[slots, None] + np.arange(-SWING_LANE_M, SWING_LANE_M + 0.5, 1.0)[None]
-        c, _ = f.centre_at(arcs)
-        h, _ = f.heading_at(arcs)
-        y = f.offsets[slots, 1][:, None]
-        line = np.stack([c[..., 0] - y * np.sin(h), c[..., 1] + y * np.cos(h)], axis=-1)
+        arcs = s[:, None] + np.arange(-SWING_LANE_M, SWING_LANE_M + 0.5, 1.0)[None]
+        line = np.stack(f.lane_line(arcs, f.offsets[slots, 1][:, None])[:2], axis=-1)
         d_bus = np.hypot(*(bus_front[:, None, None, :] - line[None]).transpose(3, 0, 1, 2))
         k_bus = np.argmin(d_bus, axis=2)  # (k, slots)
         k_car = np.argmin(np.hypot(*(car_front[:, None, :] - line).transpose(2, 0, 1)), axis=1)
         ahead = k_bus > k_car[None]
         in_lane = np.take_along_axis(d_bus, k_bus[..., None], axis=2)[..., 0] < W[None]
         # one behind that is faster overtakes: let it by; not one following in the lane
-        ahead |= (bus_speed[:, None] > v[slots][None] + 0.5) & ~in_lane
+        ahead |= (bus_speed[:, None] > v[None] + 0.5) & ~in_lane
         out = np.full(f.n, look)
         for when in np.unique(tau):
             k = tau == when
@@ -675,11 +675,8 @@ class YieldingReference:
                 ref=ref, mask=mask,
             )  # fmt: skip
             # the front (from the slot's arc) when the body is there, going on at its speed
-            front_then = centre[slots] + L / 2 - s[slots] + v[slots] * when
-            there = free[slots] < front_then + SWING_MARGIN_M
-            stoppable = v[slots] ** 2 / (2 * dec) <= free[slots] - (
-                centre[slots] + L / 2 - s[slots]
-            )
+            there = free[slots] < front_ahead + v * when + SWING_MARGIN_M
+            stoppable = v**2 / (2 * dec) <= free[slots] - front_ahead
             hit = there & stoppable
             out[slots[hit]] = np.minimum(out[slots[hit]], free[slots][hit])
         return out
