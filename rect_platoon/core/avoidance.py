@@ -46,6 +46,7 @@ from itertools import compress
 
 import numpy as np
 
+from . import kernels
 from .geometry import (
     half_diagonal,
     point_rect,
@@ -63,6 +64,41 @@ TRACKING, ESCAPING, YIELDING = "tracking", "escaping", "yielding"
 _OCTAGON_STRETCH = 1.0 / np.cos(np.pi / 8)
 LOS_MARGIN_M = 0.1  # clearance beyond the half-diagonal for a vertex to count as in sight
 _TRACKING_REF = (None, 0)  # the stall clock's reference while an agent tracks its formation
+
+
+class _Shapes:
+    """Algorithm 1's geometry, one shape at a time: the compiled scalar kernels
+    (core/kernels.py), or the numpy functions of core/geometry.py (the reference, with
+    ``ControlParams(kernel="numpy")``); tests/test_geometry.py holds the two together."""
+
+    def __init__(self, compiled: bool):
+        self.compiled = compiled and kernels.HAVE_NUMBA
+
+    def point_dist(self, px, py, x, y, phi, length, width) -> float:
+        if self.compiled:
+            return kernels.point_rect_dist1(px, py, x, y, phi, length, width)
+        return float(point_rect(px, py, x, y, phi, length, width).dist)
+
+    def segment_dist(self, p0x, p0y, p1x, p1y, x, y, phi, length, width) -> float:
+        if self.compiled:
+            return kernels.segment_rect_dist1(p0x, p0y, p1x, p1y, x, y, phi, length, width)
+        a = (np.asarray(p0x), np.asarray(p0y), np.asarray(p1x), np.asarray(p1y))
+        return float(segment_rect_distance(*a, x, y, phi, length, width))
+
+    def sweep(self, *args) -> float:
+        if self.compiled:
+            return kernels.sweep_separation1(*(float(v) for v in args))
+        return sweep_separation(*args)
+
+    def corners(self, x, y, phi, length, width, inflate=0.0) -> np.ndarray:
+        if self.compiled:
+            return kernels.vertices1(x, y, phi, length, width, inflate)
+        return vertices(x, y, phi, length, width, inflate=inflate)
+
+    def rect_rect(self, *args) -> np.ndarray:
+        if self.compiled:
+            return kernels.pair_distance(*args).dist
+        return rect_rect_distance(*args).dist
 
 
 @dataclass
@@ -115,6 +151,7 @@ class Avoidance:
         self._progress_t = np.zeros(n)
         self._last_rho = np.ones(n)
         self._obstacle_index: dict = {}
+        self._geo = _Shapes(getattr(params, "kernel", "numba") != "numpy")
 
     def remapped(self, old_of_new, length_m, width_m, car=None) -> "Avoidance":
         """The bookkeeping for a new set of agents: ``old_of_new[a]`` is new agent a's index
@@ -160,15 +197,17 @@ class Avoidance:
 
     def _corridor_distance(self, p, goal, key, shape):
         """Distance from the straight way p -> goal to the object (0 if it crosses it)."""
-        a = (np.asarray(p[0]), np.asarray(p[1]), np.asarray(goal[0]), np.asarray(goal[1]))
         if key[0] == CIRCLE:
+            a = (np.asarray(p[0]), np.asarray(p[1]), np.asarray(goal[0]), np.asarray(goal[1]))
             return float(segment_point_distance(*a, shape[0], shape[1]) - shape[2])
-        return float(segment_rect_distance(*a, *shape))
+        return self._geo.segment_dist(
+            float(p[0]), float(p[1]), float(goal[0]), float(goal[1]), *map(float, shape)
+        )
 
     def _point_distance(self, p, key, shape):
         if key[0] == CIRCLE:
             return float(np.hypot(p[0] - shape[0], p[1] - shape[1]) - shape[2])
-        return float(point_rect(p[0], p[1], *shape).dist)
+        return self._geo.point_dist(float(p[0]), float(p[1]), *map(float, shape))
 
     def _waypoints(self, i, eng, shape):
         """The escape polygon of ``eng`` for agent i, clockwise, shape (m, 2)."""
@@ -179,7 +218,7 @@ class Avoidance:
             ang = eng.octagon_angle_rad - np.arange(8) * np.pi / 4
             rad = r_e * _OCTAGON_STRETCH
             return np.stack([shape[0] + rad * np.cos(ang), shape[1] + rad * np.sin(ang)], axis=-1)
-        return vertices(*shape, inflate=self.alpha[i])  # [62]-[65]
+        return self._geo.corners(*map(float, shape), float(self.alpha[i]))  # [62]-[65]
 
     # ----- the algorithm ------------------------------------------------------------------
     def update(
@@ -357,7 +396,10 @@ class Avoidance:
         # way (and the one of lower priority yields while the other does).
         if key[0] == AGENT and self._point_distance(self.goal[i], key, shape) <= self.alpha[i]:
             j = key[1]
-            mine = point_rect(*self.goal[j], *q[i], self.length[i], self.width[i]).dist
+            gx, gy = self.goal[j]
+            mine = self._geo.point_dist(
+                float(gx), float(gy), *map(float, q[i]), self.length[i], self.width[i]
+            )
             if mine > self.alpha[j]:
                 return False
         if key[0] == CIRCLE:
@@ -372,7 +414,7 @@ class Avoidance:
             way = np.arctan2(d[1], d[0])
             heading = way if np.cos(way - heading) >= 0 else way + np.pi
             stay = 0.0
-        sep = sweep_separation(
+        sep = self._geo.sweep(
             q[i, 0], q[i, 1], heading, self.length[i], self.width[i], d[0], d[1], *shape
         )
         return sep <= (0.0 if for_engaging else stay)
@@ -390,7 +432,7 @@ class Avoidance:
             # frame's +x (right) side, vertex 4 on its left.
             eng = Engagement(key[0], key[1], t, sigma, 4 if sigma < 0 else 0, phi_e)
         else:
-            corners = vertices(*shape)
+            corners = self._geo.corners(*map(float, shape))
             xe, _ = to_frame(corners, origin, phi_e)
             lam = xe.max() + xe.min()
             sigma = -1 if lam >= 0 else 1
@@ -420,14 +462,14 @@ class Avoidance:
             clear = np.full(len(cand), np.inf)
             if others.size:  # every candidate against every neighbour at once
                 cx, ck = cand[:, None, 0], cand[:, None, 1]
-                d = rect_rect_distance(
+                d = self._geo.rect_rect(
                     cx, ck, h, L, W, q[others, 0], q[others, 1], q[others, 2],
                     agents.length_m[others], agents.width_m[others],
-                ).dist  # fmt: skip
+                )  # fmt: skip
                 clear = np.minimum(clear, d.min(axis=1))
             if len(obstacles.rects):
                 o = obstacles.rects
-                d = rect_rect_distance(cand[:, None, 0], cand[:, None, 1], h, L, W, *o.T).dist
+                d = self._geo.rect_rect(cand[:, None, 0], cand[:, None, 1], h, L, W, *o.T)
                 clear = np.minimum(clear, d.min(axis=1))
             if len(obstacles.circles):
                 c = obstacles.circles
@@ -460,13 +502,10 @@ class Avoidance:
             k = int(ties[np.argmin(dist[ties])])
         step_back = 1 if eng.sigma > 0 else -1
         for _ in range(len(wp) - 1):
-            crossing = segment_rect_distance(
-                np.asarray(origin[0]),
-                np.asarray(origin[1]),
-                np.asarray(wp[k, 0]),
-                np.asarray(wp[k, 1]),
-                *shape,
-            )
+            crossing = self._geo.segment_dist(
+                float(origin[0]), float(origin[1]), float(wp[k, 0]), float(wp[k, 1]),
+                *map(float, shape),
+            )  # fmt: skip
             if crossing > 0:
                 break
             k = (k + step_back) % len(wp)

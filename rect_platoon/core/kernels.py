@@ -167,6 +167,93 @@ def accumulate_pairs(
     np.minimum.at(clearance, j[sees_ji], dist[sees_ji])
 
 
+# ----- scalar geometry for Algorithm 1 (one shape at a time; core/avoidance.py) --------------
+def point_rect_dist1(px, py, x, y, phi, length, width):
+    """point_rect(...).dist of geometry.py for one point and one rectangle."""
+    d2 = _point_rect2(px, py, x, y, math.cos(phi), math.sin(phi), length / 2, width / 2)[0]
+    return math.sqrt(d2)
+
+
+def _point_segment1(px, py, p0x, p0y, sx, sy, ss):
+    t = ((px - p0x) * sx + (py - p0y) * sy) / (ss if ss > 0 else 1.0)
+    t = min(max(t, 0.0), 1.0)
+    return math.hypot(p0x + t * sx - px, p0y + t * sy - py)
+
+
+def segment_rect_dist1(p0x, p0y, p1x, p1y, x, y, phi, length, width):
+    """segment_rect_distance of geometry.py for one segment and one rectangle."""
+    c, s = math.cos(phi), math.sin(phi)
+    hb, ha = length / 2, width / 2
+    best = min(
+        math.sqrt(_point_rect2(p0x, p0y, x, y, c, s, hb, ha)[0]),
+        math.sqrt(_point_rect2(p1x, p1y, x, y, c, s, hb, ha)[0]),
+    )
+    sx, sy = p1x - p0x, p1y - p0y
+    ss = sx * sx + sy * sy
+    for v in range(4):
+        sb = 1.0 if v < 2 else -1.0
+        sa = 1.0 if v == 0 or v == 3 else -1.0
+        vx = x + sb * hb * c - sa * ha * s
+        vy = y + sb * hb * s + sa * ha * c
+        best = min(best, _point_segment1(vx, vy, p0x, p0y, sx, sy, ss))
+    # crossing: the segment in the body frame against the box (Liang-Barsky)
+    dx0, dy0, dx1, dy1 = p0x - x, p0y - y, p1x - x, p1y - y
+    lx0, ly0 = c * dx0 + s * dy0, -s * dx0 + c * dy0
+    lx1, ly1 = c * dx1 + s * dy1, -s * dx1 + c * dy1
+    t0, t1 = 0.0, 1.0
+    for axis in range(2):
+        p0, d, h = (lx0, lx1 - lx0, hb) if axis == 0 else (ly0, ly1 - ly0, ha)
+        if d == 0:
+            if abs(p0) > h:
+                return best
+            continue
+        ta, tb = (-h - p0) / d, (h - p0) / d
+        t0 = max(t0, min(ta, tb))
+        t1 = min(t1, max(ta, tb))
+    return 0.0 if t0 <= t1 else best
+
+
+def sweep_separation1(x, y, phi, length, width, dx, dy, ox, oy, ophi, olength, owidth):
+    """sweep_separation of geometry.py (the same axes in the same order)."""
+    c, s = math.cos(phi), math.sin(phi)
+    oc, os_ = math.cos(ophi), math.sin(ophi)
+    norm = math.hypot(dx, dy)
+    best = -math.inf
+    for k in range(5):
+        if k == 0:
+            ax, ay = c, s
+        elif k == 1:
+            ax, ay = -s, c
+        elif k == 2:
+            ax, ay = oc, os_
+        elif k == 3:
+            ax, ay = -os_, oc
+        elif norm > 0:
+            ax, ay = -dy / norm, dx / norm
+        else:
+            break
+        centre = x * ax + y * ay
+        shift = dx * ax + dy * ay
+        h = _half_extent(length, width, c, s, ax, ay)
+        lo, hi = min(centre, centre + shift) - h, max(centre, centre + shift) + h
+        oc_ = ox * ax + oy * ay
+        oh = _half_extent(olength, owidth, oc, os_, ax, ay)
+        best = max(best, oc_ - oh - hi, lo - (oc_ + oh))
+    return best
+
+
+def vertices1(x, y, phi, length, width, inflate):
+    """vertices of geometry.py for one rectangle: (4, 2), front-left first, clockwise."""
+    c, s = math.cos(phi), math.sin(phi)
+    out = np.empty((4, 2))
+    for v in range(4):
+        hb = (length / 2 + inflate) * (1.0 if v < 2 else -1.0)
+        ha = (width / 2 + inflate) * (1.0 if v == 0 or v == 3 else -1.0)
+        out[v, 0] = x + hb * c - ha * s
+        out[v, 1] = y + hb * s + ha * c
+    return out
+
+
 if HAVE_NUMBA:
     _jit = numba.njit(cache=True, nogil=True)
     _accumulate = _jit(_accumulate)
@@ -175,6 +262,11 @@ if HAVE_NUMBA:
     _rect_rect = _jit(_rect_rect)
     _rect_rect_all = _jit(_rect_rect_all)
     _rect_rect_pairs = _jit(_rect_rect_pairs)
+    _point_segment1 = _jit(_point_segment1)
+    point_rect_dist1 = _jit(point_rect_dist1)
+    segment_rect_dist1 = _jit(segment_rect_dist1)
+    sweep_separation1 = _jit(sweep_separation1)
+    vertices1 = _jit(vertices1)
 
 
 def agent_pairs_distance(q, length, width, i, j, use_numba=True) -> PairDistance:
