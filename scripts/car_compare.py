@@ -98,10 +98,8 @@ def main(argv=None) -> int:
     with ProcessPoolExecutor(a.workers) as ex:
         for r in ex.map(one, jobs):
             rows.append(r)
-            print(
-                " ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items()),
-                flush=True,
-            )
+            cells = (f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items())
+            print(" ".join(cells), flush=True)
     df = pd.DataFrame(rows)
     df.to_csv(Path(a.out) / "car_compare.csv", index=False)
     g = df.groupby(["scenario", "model", "step_s"])

@@ -28,7 +28,12 @@ from rect_platoon.sumo_bridge import (
 )
 
 CFG = Path(sumo.SUMO_HOME) / "tools" / "game" / "fokr_bs_demo.sumocfg"
-KERNELS = ("_accumulate", "_rect_rect_pairs", "_rect_rect_all") if kernels.HAVE_NUMBA else ()
+KERNELS = (
+    ("_accumulate", "_rect_rect_pairs", "_rect_rect_all", "point_rect_dist1")
+    + ("segment_rect_dist1", "sweep_separation1", "vertices1", "_scatter_min", "_pairs_in_range")
+    if kernels.HAVE_NUMBA
+    else ()
+)
 FIXED_REACH = np.array([10.0, 25.0, 5.0, 120.0])  # the last car senses furthest
 
 

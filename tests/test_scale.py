@@ -237,3 +237,24 @@ def test_obstacle_candidates_contain_every_obstacle_within_reach():
         for k in np.flatnonzero(d <= reach[a]):
             assert (a, int(k)) in got
     assert len(got) < 200 * 50 / 4  # and it is not everything
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_compiled_bookkeeping_equals_numpy(seed):
+    # the compiled scatter-min and pair filter of the integrator against numpy's own
+    rng = np.random.default_rng(seed)
+    out = rng.uniform(0, 5, 40)
+    index = rng.integers(0, 40, 300)
+    values = rng.uniform(-1, 6, 300)
+    want = out.copy()
+    np.minimum.at(want, index, values)
+    kernels.scatter_min(out, index, values)
+    np.testing.assert_array_equal(out, want)
+    xy = rng.uniform(-30, 30, (60, 2))
+    comm = rng.uniform(5, 15, 60)
+    i, j, _ = neighbour_pairs(xy, 17.0)
+    got = kernels.pairs_in_range(xy, i, j, comm, use_numba=True)
+    ref = kernels.pairs_in_range(xy, i, j, comm, use_numba=False)
+    assert len(got[0]) > 10
+    for a, b in zip(got, ref):
+        np.testing.assert_array_equal(a, b)

@@ -13,11 +13,13 @@ exceed it the agent's motion is scaled down to it. Then s_i + s_j <= f g_ij for 
 s_i <= f g_ik for every static obstacle, so every gap keeps at least (1 - f) of itself over
 every sub-step, in continuous time, not only at the sample points: no collision at any step
 length. Car-like agents (``Agents.model == "bicycle"``) move on arcs instead of straight
-lines; for them s_i is the swept bound of :func:`rect_platoon.core.vehicle.swept_bound_m`,
-the farthest any point of the rectangle travels on the arc, and the argument is unchanged.
+lines, and their share is held along each pair's normal: the farthest any point of the car
+comes towards the other shape on its arc (:func:`rect_platoon.core.vehicle.arc_approach_m`,
+zero driving straight away), within f g / 2 of each gap (their obstacles: within f g less
+what the obstacle closes). Both shapes are convex, so the gap lies above its tangent plane in
+the two translations and the argument is unchanged (:meth:`FormationController._advance`).
 The sub-steps are local: only the clusters of agents near contact take short ones, each on its
-own clock, and a cross-cluster budget keeps the argument exact between clusters
-(:meth:`FormationController._advance`).
+own clock, and a cross-cluster budget keeps the argument exact between clusters.
 
 Integration. The goal term of [49] with a tracked reference q_d(t) is linear,
 qdot = -c k (q - q_d) + qdot_d, and is integrated exactly over the sub-step (exponential
@@ -37,7 +39,13 @@ from scipy.sparse.csgraph import connected_components
 from .avoidance import AGENT, CIRCLE, RECT, TRACKING, Avoidance
 from .formations import Formation
 from .geometry import point_rect, rect_circle_distance
-from .kernels import accumulate_pairs, agent_pairs_distance, pair_distance
+from .kernels import (
+    accumulate_pairs,
+    agent_pairs_distance,
+    pair_distance,
+    pairs_in_range,
+    scatter_min,
+)
 from .model import Agents, ControlParams, Obstacles
 from .neighbours import neighbour_pairs, obstacle_candidates
 from .potentials import repulsion, wrap_angle
@@ -121,13 +129,7 @@ class FormationController:
         if v is None or np.max(np.hypot(*(xy - v[0]).T), initial=0.0) > VERLET_SKIN_M / 2:
             i, j, _ = neighbour_pairs(xy, reach + VERLET_SKIN_M)
             v = self._verlet = (xy.copy(), i, j)
-        _, i, j = v
-        d = np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1])
-        near = d <= reach
-        i, j, d = i[near], j[near], d[near]
-        sees_ij, sees_ji = d <= ag.comm_range_m[i], d <= ag.comm_range_m[j]
-        keep = sees_ij | sees_ji
-        return i[keep], j[keep], sees_ij[keep], sees_ji[keep]
+        return pairs_in_range(xy, v[1], v[2], ag.comm_range_m, self._numba)
 
     def with_agents(self, agents: Agents, formation, old_of_new) -> "FormationController":
         """The controller for a changed set of agents (a co-simulation's vehicles come and go).
@@ -291,8 +293,8 @@ class FormationController:
                 od.dist, p.k_obstacle, p.a_obstacle, p.b_obstacle, p.smooth_order
             )  # [32]
             np.add.at(grad, ai, dtheta[:, None] * od.grad_i)
-            np.minimum.at(clearance, ai, od.dist)
-            np.minimum.at(obstacle_gap, ai, od.dist)
+            scatter_min(clearance, ai, od.dist)
+            scatter_min(obstacle_gap, ai, od.dist)
             vel = obstacles.rect_velocity if kind == RECT else obstacles.circle_velocity
             v = np.hypot(vel[ok, 0], vel[ok, 1])
             on_car = self._car[ai]
@@ -304,7 +306,7 @@ class FormationController:
                 v[on_car] = np.maximum(-(towards * vel[ok][on_car]).sum(axis=1), 0.0)
             moving = v > 0
             # a moving obstacle may close at most guard_fraction / 2 of a gap per sub-step
-            np.minimum.at(
+            scatter_min(
                 obstacle_time,
                 ai[moving],
                 p.guard_fraction * np.maximum(od.dist[moving], 0.0) / (2 * v[moving]),
@@ -455,7 +457,7 @@ class FormationController:
             rate = self._approach_rates(q, speed, twist, agent, normal)
             half = self.params.guard_fraction * np.maximum(gap, 0.0) / 2
             hit = rate > 0
-            np.minimum.at(wants, agent[hit], half[hit] / rate[hit])
+            scatter_min(wants, agent[hit], half[hit] / rate[hit])
         return wants
 
     def _approach_rates(self, q, speed, twist, agent, normal):
@@ -507,9 +509,9 @@ class FormationController:
         want = np.where(rows & cluster, wants, np.inf)
         pi, _, _, _, pt = pairs
         inner = cluster[pi]
-        np.minimum.at(want, pi[inner], pt[inner])
+        scatter_min(want, pi[inner], pt[inner])
         h = np.full(n + 1, np.inf)
-        np.minimum.at(h, label[rows], np.maximum(want[rows], self.params.min_substep_s))
+        scatter_min(h, label[rows], np.maximum(want[rows], self.params.min_substep_s))
         h = np.minimum(h[label], left)
         h[rows & ~cluster] = H  # one piece
         return h
@@ -653,8 +655,8 @@ class FormationController:
         dist, normal = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, unused, unused.copy())
         same = label[i] == label[j]
         i, j, dist, normal = i[same], j[same], dist[same], normal[same]
-        np.minimum.at(clearance, i, dist)
-        np.minimum.at(clearance, j, dist)
+        scatter_min(clearance, i, dist)
+        scatter_min(clearance, j, dist)
         obstacle_gap = np.full(n, np.inf)
         _, obstacle_time, car_obstacles = self._obstacle_terms(
             q, obstacles, rows, grad, clearance, obstacle_gap, tau, H
@@ -822,7 +824,7 @@ def _cut(alpha, agent, rem, approach) -> None:
     side's approach within what it may still use."""
     hit = approach > rem
     if hit.any():
-        np.minimum.at(alpha, agent[hit], rem[hit] / approach[hit])
+        scatter_min(alpha, agent[hit], rem[hit] / approach[hit])
 
 
 def _repulsion_slope(d, k, a, b, p):
@@ -864,6 +866,13 @@ def warm_up(params: ControlParams) -> None:
     )
     first = ctl.command(0.0, q, near)
     ctl.step(0.0, q, 0.1, near, first=first)
+    # Algorithm 1's one-shape kernels (engagements are rare in a first step)
+    from . import kernels
+
+    kernels.point_rect_dist1(1.0, 1.0, 0.0, 0.0, 0.1, 3.0, 1.0)
+    kernels.segment_rect_dist1(-5.0, 0.0, 5.0, 0.0, 0.0, 0.0, 0.1, 3.0, 1.0)
+    kernels.sweep_separation1(0.0, 0.0, 0.0, 3.0, 1.0, 5.0, 0.0, 4.0, 0.5, 0.2, 3.0, 1.0)
+    kernels.vertices1(0.0, 0.0, 0.1, 3.0, 1.0, 0.5)
 
 
 __all__ = [

@@ -254,8 +254,64 @@ def vertices1(x, y, phi, length, width, inflate):
     return out
 
 
+def _scatter_min(out, index, values):
+    for k in range(index.shape[0]):
+        a = index[k]
+        if values[k] < out[a]:
+            out[a] = values[k]
+
+
+def scatter_min(out, index, values) -> None:
+    """np.minimum.at(out, index, values), in place: compiled (np.minimum.at costs about 50 us
+    a call on a few hundred values, the loop a microsecond). The same result exactly (a
+    minimum does not depend on the order). NaN values are skipped (np.minimum.at would keep
+    them); the controller never passes any."""
+    if not HAVE_NUMBA or out.dtype != np.float64:
+        np.minimum.at(out, index, values)
+        return
+    index = np.asarray(index, dtype=np.int64)
+    values = np.broadcast_to(np.asarray(values, dtype=np.float64), index.shape)
+    _scatter_min(out, index, np.ascontiguousarray(values))
+
+
+def _pairs_in_range(x, y, i, j, reach, comm):
+    n = i.shape[0]
+    keep = np.zeros(n, dtype=np.bool_)
+    sees_ij = np.zeros(n, dtype=np.bool_)
+    sees_ji = np.zeros(n, dtype=np.bool_)
+    for k in range(n):
+        a, b = i[k], j[k]
+        d = math.hypot(x[b] - x[a], y[b] - y[a])
+        if d <= reach:
+            sees_ij[k] = d <= comm[a]
+            sees_ji[k] = d <= comm[b]
+            keep[k] = sees_ij[k] or sees_ji[k]
+    return keep, sees_ij, sees_ji
+
+
+def pairs_in_range(xy, i, j, comm_range_m, use_numba=True):
+    """The candidate pairs (i, j) whose centres are within R_i or R_j: (i, j, i sees j,
+    j sees i), in the candidates' order (FormationController.agent_pairs)."""
+    reach = float(comm_range_m.max())
+    if use_numba and HAVE_NUMBA:
+        keep, sij, sji = _pairs_in_range(
+            np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]),
+            np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64), reach,
+            np.asarray(comm_range_m, dtype=np.float64),
+        )  # fmt: skip
+        return i[keep], j[keep], sij[keep], sji[keep]
+    d = np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1])
+    near = d <= reach
+    i, j, d = i[near], j[near], d[near]
+    sees_ij, sees_ji = d <= comm_range_m[i], d <= comm_range_m[j]
+    keep = sees_ij | sees_ji
+    return i[keep], j[keep], sees_ij[keep], sees_ji[keep]
+
+
 if HAVE_NUMBA:
     _jit = numba.njit(cache=True, nogil=True)
+    _pairs_in_range = _jit(_pairs_in_range)
+    _scatter_min = _jit(_scatter_min)
     _accumulate = _jit(_accumulate)
     _point_rect2 = _jit(_point_rect2)
     _half_extent = _jit(_half_extent)
