@@ -273,12 +273,9 @@ def _cross_cluster_run(monkeypatch, keep_budget: bool) -> tuple[float, int]:
     import rect_platoon.core.controller as ctl_module
 
     if not keep_budget:
-        real = ctl_module.cross_clock_sides
-
-        def no_budgets(i, j, gap, normal, label, f):
-            return real(i[:0], j[:0], gap[:0], normal[:0], label, f)
-
-        monkeypatch.setattr(ctl_module, "cross_clock_sides", no_budgets)
+        monkeypatch.setattr(
+            ctl_module, "cross_cluster_budget", lambda h, i, j, g, lab, f: np.full(len(h), np.inf)
+        )
     q = np.array([[0.0, 0.0, 0.0], [-3.05, 0.0, 0.0], [3.8, 0.0, 0.0]])
     agents = Agents(np.full(3, 3.0), np.full(3, 1.0))
     formation = Formation("points", 3, points=tuple(map(tuple, q)))
@@ -292,12 +289,7 @@ def _cross_cluster_run(monkeypatch, keep_budget: bool) -> tuple[float, int]:
         return dataclasses.replace(cmd, repulse=rep, u=rep.copy())
 
     monkeypatch.setattr(ctl, "command", lambda *a: push(law(*a), {0: 0.0, 1: 1.8}))
-
-    def adversarial(*a):
-        cmd, pairs = local(*a)
-        return push(cmd, {0: 50.0, 1: 0.0}), pairs
-
-    monkeypatch.setattr(ctl, "_local_command", adversarial)
+    monkeypatch.setattr(ctl, "_local_command", lambda *a: push(local(*a), {0: 50.0, 1: 0.0}))
     least, substeps = np.inf, 0
     for k in range(4):  # one macro step a call, to see where each ends
         q, _, ns = ctl.step(0.05 * k, q, 0.05, Obstacles())
@@ -314,7 +306,7 @@ def test_local_substeps_keep_cross_cluster_gaps(monkeypatch):
     # A and B sub-step as a cluster; C moves in one piece: with the cross-cluster budget A's
     # whole path in a macro step is at most f/2 of its gap to C, which keeps (1 - f) of it
     least, substeps = _cross_cluster_run(monkeypatch, keep_budget=True)
-    assert substeps > 4  # the cluster did sub-step (4 macro steps)
+    assert substeps > 8  # the cluster did sub-step
     assert least > 0
 
 

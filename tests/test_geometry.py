@@ -729,47 +729,6 @@ def test_segment_rect_accepts_python_scalars():
     assert float(d) == 0.0
 
 
-@pytest.mark.parametrize("seed", range(4))
-@pytest.mark.parametrize("aligned", [False, True])
-@pytest.mark.parametrize("use_numba", [True, False])
-def test_gap_is_above_its_tangent_in_translation(seed, aligned, use_numba):
-    # the directional guard (core/controller.py, (T)): the gap of two separated rectangles
-    # is convex in their translations, so gap(d_i, d_j) >= g + n . (d_j - d_i) with n the
-    # compiled kernel's normal from i towards j (minus its gradient w.r.t. i's position);
-    # aligned: edges parallel (ties of the vertex-edge minimum, a crowd's usual layout).
-    # The translated gaps are shapely's; both kernels.
-    rng = np.random.default_rng(seed)
-    from oracle import corners
-
-    from rect_platoon.core.kernels import pair_distance
-
-    m = 400
-    b, a = rng.uniform(0.5, 6, (2, m)), rng.uniform(0.3, 3, (2, m))
-    phi = rng.uniform(-np.pi, np.pi, (2, m))
-    if aligned:
-        phi[1] = phi[0] + rng.integers(0, 4, m) * np.pi / 2
-    ang = rng.uniform(-np.pi, np.pi, m)
-    centre = rng.uniform(0.5, 8, m)[:, None] * np.column_stack([np.cos(ang), np.sin(ang)])
-    pd_ = pair_distance(
-        0.0, 0.0, phi[0], b[0], a[0], centre[:, 0], centre[:, 1], phi[1], b[1], a[1], use_numba
-    )
-    normal = pd_.grad_j[:, :2]
-    np.testing.assert_allclose(normal, -pd_.grad_i[:, :2], atol=1e-12)
-    checked = 0
-    for k in np.flatnonzero(pd_.dist > 1e-6):
-        np.testing.assert_allclose(np.hypot(*normal[k]), 1.0, atol=1e-9)
-        for _ in range(5):
-            di, dj = rng.normal(0, 2, 2), rng.normal(0, 2, 2)
-            ri = shapely.Polygon(corners(di[0], di[1], phi[0, k], b[0, k], a[0, k]))
-            rj = shapely.Polygon(
-                corners(centre[k, 0] + dj[0], centre[k, 1] + dj[1], phi[1, k], b[1, k], a[1, k])
-            )
-            tangent = pd_.dist[k] + normal[k] @ (dj - di)
-            assert ri.distance(rj) >= tangent - 1e-9
-            checked += 1
-    assert checked > 1000
-
-
 @pytest.mark.parametrize("seed", range(3))
 def test_scalar_kernels_match_the_numpy_geometry(seed):
     # Algorithm 1's one-shape-at-a-time kernels (core/kernels.py) against core/geometry.py,

@@ -18,7 +18,6 @@ from rect_platoon.core.controller import FormationController
 from rect_platoon.core.formations import Formation
 from rect_platoon.core.model import Agents, ControlParams, Obstacles
 from rect_platoon.core.vehicle import (
-    arc_approach_m,
     arc_motion,
     limited_speed,
     nearest_twist,
@@ -116,66 +115,6 @@ def test_swept_bound_covers_every_point_on_the_way():
     end = arc_motion(q, s, kappa, wheelbase)
     chord_bound = np.hypot(*(end[:, :2] - q[:, :2]).T) + np.abs(s * kappa) * r
     assert np.any(travelled.max(axis=1) > chord_bound + 1e-6)
-
-
-def test_arc_approach_bounds_how_far_a_car_comes_towards_a_direction():
-    # the guard's bound for cars: along a unit direction n, the rectangle's support (its
-    # farthest corner along n) grows by at most arc_approach_m anywhere on the arc, forwards
-    # and backwards; it is at most the swept bound, and 0 driving straight away from n
-    rng = np.random.default_rng(8)
-    m = 300
-    q, s, kappa, wheelbase = _random_arcs(rng, m)
-    length = wheelbase / 0.6
-    width = rng.uniform(0.8, 2.5, m)
-    r = 0.5 * np.hypot(length, width)
-    ang = rng.uniform(-np.pi, np.pi, m)
-    normal = np.column_stack([np.cos(ang), np.sin(ang)])
-    bound = arc_approach_m(s, kappa, wheelbase, r, q[:, 2], normal)
-
-    def support(p):
-        c = corners(p[:, 0], p[:, 1], p[:, 2], length, width)
-        return np.max((c * normal[:, None, :]).sum(axis=-1), axis=1)
-
-    start = support(q)
-    grown = np.zeros(m)
-    for frac in np.linspace(0, 1, 401)[1:]:
-        grown = np.maximum(grown, support(arc_motion(q, frac * s, kappa, wheelbase)) - start)
-    assert np.all(grown <= bound + 1e-9)
-    assert np.all(bound <= swept_bound_m(s, kappa, wheelbase, r) + 1e-12)
-    assert np.mean(bound < 0.5 * swept_bound_m(s, kappa, wheelbase, r)) > 0.3  # it does cut
-    away = -np.column_stack([np.cos(q[:, 2]), np.sin(q[:, 2])]) * np.sign(s)[:, None]
-    np.testing.assert_allclose(arc_approach_m(s, 0.0 * s, wheelbase, r, q[:, 2], away), 0.0)
-    # scaling the distance scales the bound by at most as much (the guard's cut relies on it)
-    a = rng.uniform(0, 1, m)
-    assert np.all(arc_approach_m(a * s, kappa, wheelbase, r, q[:, 2], normal) <= a * bound + 1e-12)
-
-
-def test_a_car_beside_an_obstacle_moves_in_one_piece():
-    # a car at 8 m/s along a straight lane, a truck in the next lane 30 cm beside it, driving
-    # as fast: the guard holds the car's approach towards the truck along their normal, zero
-    # driving straight, so each 0.05 s macro step is one piece (with the earlier bound,
-    # |motion| <= f g / 2 = 7.5 cm whatever its direction, the car took six pieces a macro
-    # step, every step it was beside the truck)
-    f = Formation("line", 1, speed_mps=8.0)
-    agents = Agents(
-        [4.5], [1.8], model="bicycle", reverse=False, keep_lane=True, max_accel_mps2=2.6,
-        max_decel_mps2=4.5,
-    )  # fmt: skip
-    ctl = FormationController(ControlParams(), agents, f)
-    q, _ = f.reference(0.0)
-    ctl.speed_mps[:] = 8.0
-    ctl._gear[:] = 1.0
-    side = q[0, 1] - 0.9 - 0.3 - 1.25  # the truck's centre: 30 cm to the car's right
-    t = 0.0
-    for _ in range(10):
-        truck = [q[0, 0], side, 0.0, 12.0, 2.5]  # alongside the car at the step's start
-        obstacles = Obstacles(rects=[truck], rect_velocity=[[8.0, 0.0]])
-        q, _, substeps = ctl.step(t, q, 0.1, obstacles)
-        t += 0.1
-        assert substeps == 2
-        car = shapely.Polygon(corners(*q[0], 4.5, 1.8))
-        assert car.distance(shapely.Polygon(corners(truck[0] + 0.8, side, 0.0, 12.0, 2.5))) > 0.2
-    assert float(ctl.speed_mps[0]) == pytest.approx(8.0, abs=0.05)
 
 
 def test_nearest_twist_is_feasible_and_nearest():
@@ -309,12 +248,9 @@ def test_guard_keeps_cars_apart_at_any_step(step_s):
     assert _head_on(step_s) > 0
 
 
-def test_without_the_arc_bound_cars_collide(monkeypatch):
-    # the same head-on cars with the guard's bound for arcs (how far a car comes towards the
-    # other along their normal) dropped: they drive into each other
-    monkeypatch.setattr(
-        controller_module, "arc_approach_m", lambda s, k, wb, r, h, nrm: 0.0 * np.asarray(s)
-    )
+def test_without_the_swept_bound_cars_collide(monkeypatch):
+    # the same head-on cars with the guard's bound for arcs dropped: they drive into each other
+    monkeypatch.setattr(controller_module, "swept_bound_m", lambda s, k, wb, r: 0.0 * s)
     assert _head_on(1.0) < 0
 
 

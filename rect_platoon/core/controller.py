@@ -13,13 +13,11 @@ exceed it the agent's motion is scaled down to it. Then s_i + s_j <= f g_ij for 
 s_i <= f g_ik for every static obstacle, so every gap keeps at least (1 - f) of itself over
 every sub-step, in continuous time, not only at the sample points: no collision at any step
 length. Car-like agents (``Agents.model == "bicycle"``) move on arcs instead of straight
-lines, and their share is held along each pair's normal: the farthest any point of the car
-comes towards the other shape on its arc (:func:`rect_platoon.core.vehicle.arc_approach_m`,
-zero driving straight away), within f g / 2 of each gap (their obstacles: within f g less
-what the obstacle closes). Both shapes are convex, so the gap lies above its tangent plane in
-the two translations and the argument is unchanged (:meth:`FormationController._advance`).
+lines; for them s_i is the swept bound of :func:`rect_platoon.core.vehicle.swept_bound_m`,
+the farthest any point of the rectangle travels on the arc, and the argument is unchanged.
 The sub-steps are local: only the clusters of agents near contact take short ones, each on its
-own clock, and a cross-cluster budget keeps the argument exact between clusters.
+own clock, and a cross-cluster budget keeps the argument exact between clusters
+(:meth:`FormationController._advance`).
 
 Integration. The goal term of [49] with a tracked reference q_d(t) is linear,
 qdot = -c k (q - q_d) + qdot_d, and is integrated exactly over the sub-step (exponential
@@ -49,14 +47,7 @@ from .kernels import (
 from .model import Agents, ControlParams, Obstacles
 from .neighbours import neighbour_pairs, obstacle_candidates
 from .potentials import repulsion, wrap_angle
-from .vehicle import (
-    arc_approach_m,
-    arc_motion,
-    limited_speed,
-    nearest_twist,
-    park,
-    swept_bound_m,
-)
+from .vehicle import arc_motion, limited_speed, nearest_twist, park, swept_bound_m
 
 VERLET_SKIN_M = 2.0  # margin of the neighbour list: searched again after 1 m of motion
 
@@ -71,9 +62,7 @@ class Command:
     mode (n,) is tracking / escaping / yielding; u (n, 3) is the commanded velocity [49];
     obstacle_time_s (n,) is the longest sub-step agent i's moving obstacles allow;
     agent_gap_m, obstacle_gap_m (n,) are each agent's least gap to the agents in range (it
-    sees them or they see it) and to the obstacles it senses (inf where there are none);
-    car_obstacles: the car-like agents' obstacles for the guard (agent, gap, unit normal
-    towards the obstacle, its velocity), one row each.
+    sees them or they see it) and to the obstacles it senses (inf where there are none).
     """
 
     rho: np.ndarray
@@ -88,7 +77,6 @@ class Command:
     obstacle_time_s: np.ndarray
     agent_gap_m: np.ndarray | None = None
     obstacle_gap_m: np.ndarray | None = None
-    car_obstacles: tuple | None = None
 
 
 class FormationController:
@@ -160,13 +148,13 @@ class FormationController:
 
         close_pairs: list[tuple[int, int]] = []
         i, j, sees_ij, sees_ji = self.agent_pairs(q)
-        dist, normal = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, clearance, agent_gap)
+        dist = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, clearance, agent_gap)
         if i.size:
             close = dist < p.mu_m
             close_pairs = [(a, b) for a, b in zip(i[close & sees_ij], j[close & sees_ij])]
             close_pairs += [(b, a) for a, b in zip(i[close & sees_ji], j[close & sees_ji])]
-        self._pairs = (i, j, dist, normal)  # the pairs in range, their gaps, for step()
-        close_obstacles, obstacle_time, car_obstacles = self._obstacle_terms(
+        self._pairs = (i, j, dist)  # the pairs in range and their gaps, for step()
+        close_obstacles, obstacle_time = self._obstacle_terms(
             q, obstacles, None, grad, clearance, obstacle_gap
         )
 
@@ -201,7 +189,6 @@ class FormationController:
             obstacle_time,
             agent_gap,
             obstacle_gap,
-            car_obstacles,
         )
 
     def _repulse(self, grad):
@@ -215,13 +202,12 @@ class FormationController:
         out[:, 2] = np.minimum(np.maximum(out[:, 2], -limit), limit)
         return out
 
-    def _pair_terms(self, q, i, j, sees_ij, sees_ji, grad, clearance, gap):
+    def _pair_terms(self, q, i, j, sees_ij, sees_ji, grad, clearance, gap) -> np.ndarray:
         """The collision potential [29] of the agent pairs (i, j), added in place to grad,
-        clearance (what each sees) and gap (all its pairs); returns the pairs' gaps and their
-        unit normals from i towards j (the gap's gradient w.r.t. j's position)."""
+        clearance (what each sees) and gap (all its pairs); returns the pairs' gaps."""
         p, ag = self.params, self.agents
         if not i.size:
-            return np.zeros(0), np.zeros((0, 2))
+            return np.zeros(0)
         pd = agent_pairs_distance(q, ag.length_m, ag.width_m, i, j, self._numba)
         dbeta = _repulsion_slope(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
         # [29]: beta_ij enters phi once; each agent descends it w.r.t. its own pose
@@ -229,7 +215,7 @@ class FormationController:
             i, j, sees_ij, sees_ji, pd.dist, dbeta, pd.grad_i, pd.grad_j, grad, clearance, gap,
             self._numba,
         )  # fmt: skip
-        return pd.dist, pd.grad_j[:, :2]
+        return pd.dist
 
     def _law(self, q, q_ref, q_ref_dot, rho, repulse) -> np.ndarray:
         """u of [49] from the references, rho and the repulsion."""
@@ -248,10 +234,9 @@ class FormationController:
     def _obstacle_terms(self, q, obstacles, rows, grad, clearance, obstacle_gap, tau=None, H=0.0):
         """The obstacle potential [32] of the agents ``rows`` (a mask; None: all), added in
         place to grad, clearance and obstacle_gap; returns the close obstacles (agent, kind,
-        index) for Algorithm 1, each agent's obstacle time (the longest sub-step its moving
-        obstacles allow, unseen ones included; for a car, by their speeds towards it) and the
-        cars' obstacles for the guard (Command.car_obstacles). ``tau`` (n,): each agent sees
-        the moving obstacles where they are that long after ``obstacles`` (at most H)."""
+        index) for Algorithm 1 and each agent's obstacle time: the longest sub-step its
+        moving obstacles allow, unseen ones included. ``tau`` (n,): each agent sees the moving
+        obstacles where they are that long after ``obstacles`` (at most H)."""
         p, ag = self.params, self.agents
         r = ag.half_diagonal_m
         v_max = float(obstacles.speeds_mps.max(initial=0.0))
@@ -260,7 +245,6 @@ class FormationController:
         if v_max > 0:
             obstacle_time[:] = p.guard_fraction * (ag.sensing_range_m - r) / (2 * v_max)
         close_obstacles: list[tuple[int, str, int]] = []
-        car_rows: list[tuple] = []
         for kind, arr in ((RECT, obstacles.rects), (CIRCLE, obstacles.circles)):
             if not len(arr):
                 continue
@@ -297,13 +281,6 @@ class FormationController:
             scatter_min(obstacle_gap, ai, od.dist)
             vel = obstacles.rect_velocity if kind == RECT else obstacles.circle_velocity
             v = np.hypot(vel[ok, 0], vel[ok, 1])
-            on_car = self._car[ai]
-            if on_car.any():
-                # a car's obstacles are held along their normals (_advance): the obstacle's
-                # speed towards the car is what it closes
-                towards = -od.grad_i[on_car, :2]
-                car_rows.append((ai[on_car], od.dist[on_car], towards, vel[ok][on_car]))
-                v[on_car] = np.maximum(-(towards * vel[ok][on_car]).sum(axis=1), 0.0)
             moving = v > 0
             # a moving obstacle may close at most guard_fraction / 2 of a gap per sub-step
             scatter_min(
@@ -313,7 +290,7 @@ class FormationController:
             )
             close = od.dist < p.mu_obstacle_m
             close_obstacles += [(a, kind, b) for a, b in zip(ai[close], ok[close])]
-        return close_obstacles, obstacle_time, _stack_rows(car_rows)
+        return close_obstacles, obstacle_time
 
     # ----- the integrator -------------------------------------------------------------------
     def step(self, t: float, q: np.ndarray, dt: float, obstacles: Obstacles, first=None):
@@ -349,47 +326,33 @@ class FormationController:
     def _advance(self, t, q, H, cmd: Command, obstacles: Obstacles):
         """Move every agent from t to t + H under the Command at t: local sub-stepping.
 
-        The guard bounds how far each agent comes towards each thing it could touch. Let
-        g > 0 be a pair's gap (two agents, or an agent and an obstacle) and n the unit normal
-        from the agent's nearest point towards the other's. A holonomic agent's approach in
-        a piece is s_i = |dp| + r_i |dphi| (no point moves farther). A car-like agent's is
-        the bound of :func:`rect_platoon.core.vehicle.arc_approach_m` along n: how far any of
-        its points can come towards n on its arc, 0 when it drives straight away (Choice:
-        directional for cars only; their speed changes within their accel and decel, while a
-        holonomic agent's barrier push can fling it metres in one Euler step near contact,
-        which the absolute bound keeps from happening). Both shapes are convex, so their gap
-        is a convex function of their translations and lies above its tangent plane:
+        Each agent's sub-step would be h_i = b_i / v_i, its guard bound b_i = f g_i / 2 over
+        the fastest its points can move. Agents with h_i >= H move in one piece. The others
+        form clusters: the connected components of the pairs in range whose gap a full-speed
+        move over H could use up (f g_ij / 2 < H max(v_i, v_j)). Each cluster sub-steps on
+        its own clock, all its members with the same sub-step (the least its members ask for,
+        at least ``min_substep_s``); between sub-steps the law is evaluated again for its
+        members (:meth:`_local_command`; Algorithm 1's state stays as the macro step's start
+        left it: it runs once per macro step).
 
-            gap(d_a, d_b) >= g + n . (d_b - d_a)                                     (T)
-
-        and turning a shape about its centre by dphi moves none of its points farther than
-        r |dphi|. Hence a pair keeps (1 - f) of g over any motion in which each side comes at
-        most f g / 2 towards the other (the sides' clocks need not agree).
-
-        Clusters. A pair whose bound would be spent within H at the agents' speeds (f g / 2
-        over the faster side's approach rate) is an edge; an agent whose own bound (its
-        obstacles, its horizons) would be is a cluster by itself; the connected components
-        are the clusters. Each cluster sub-steps on its own clock, all its members with the
-        same sub-step (the least its members and its pairs ask for, at least
-        ``min_substep_s``), the law evaluated again for its members between sub-steps
-        (:meth:`_local_command`; Algorithm 1 runs once per macro step). The others move
-        through H in one piece.
-
-        What holds, exactly, for every pair (the cuts of :meth:`_move`):
-        - two agents on one clock (both in one piece, or in one cluster): each side within
-          f g / 2 in each piece, with the gap and normal at the piece's start;
-        - two agents on different clocks: each side within f g / 2 summed over its pieces of
-          the macro step, with the gap and normal at its start (the cross-clock budget);
-        - agents not in range: their gap is at least each one's horizon R_i - r_i - r_max,
-          and no agent's points move farther than f/2 of its horizon over the macro step;
-        - an obstacle, for a holonomic agent: a piece moves no point farther than f/2 of its
-          least obstacle gap (and of nu_i - r_i), and a moving obstacle closes at most f/2
-          of a gap in a sub-step (``obstacle_time_s``); for a car: its approach within
-          f g + min(0, n . D) (D the obstacle's move in the piece), the obstacle closing at
-          most f g / 2 in the piece (``obstacle_time_s``, along n).
-        The motion the law asks for is cut (scaled towards zero) until these hold. Dropping
-        the cross-clock budget breaks it
-        (tests/test_controller.py::test_without_the_cross_cluster_budget_agents_collide).
+        No collision, exactly, across cluster boundaries too. Let g_ij be the gaps at t.
+        (a) An agent moving in one piece moves none of its points farther than f g_i / 2,
+            g_i <= g_ij for every j (the pairs it sees; its horizon for those it does not).
+        (b) A cluster member's points move at most b_i^k = f g_i^k / 2 in its k-th sub-step,
+            g_i^k its least gap to its own cluster's members and to the obstacles, at the
+            sub-step's start, and at most B_i = f/2 min(g_ij : j outside its cluster; its
+            horizon; its moving obstacles' gaps) over the whole macro step, summed over its
+            sub-steps (the cross-cluster budget).
+        Within a cluster both members of a pair take the same sub-steps, so (b) gives
+        s_i + s_j <= f g_ij^k in each: the guard's argument, sub-step by sub-step. Across
+        clusters (or between a cluster and an agent moving in one piece), each side's whole
+        path over the macro step is at most f g_ij / 2 by (a) and the budget of (b), so the
+        pair keeps (1 - f) of g_ij at every instant (the gap between two shapes shrinks at
+        most by the distance their points travel). A moving obstacle closes at most f g / 2
+        of a gap over the macro step (H <= its obstacle time); the agent's budget holds its
+        own share. Dropping the budget breaks it: a member then keeps no account of the
+        agents outside its cluster while it sub-steps towards them
+        (tests/test_controller.py::test_local_substeps_keep_cross_cluster_gaps).
         """
         p, ag = self.params, self.agents
         n, f = ag.n, p.guard_fraction
@@ -401,120 +364,51 @@ class FormationController:
             ref1[cmd.tracking] = q_next[cmd.tracking]
         d_ref = ref1 - ref0
         d_ref[:, 2] = wrap_angle(d_ref[:, 2])
-        ref_rate = d_ref / H
         everyone = np.ones(n, dtype=bool)
-        i, j, dist, normal = self._pairs
         speed, twist = self._speeds(q, cmd, everyone)
-        own = self._own_bound(cmd.obstacle_gap_m)
-        wants = self._wants(q, own, speed, twist, cmd)
-        pair_t = self._pair_times(q, speed, twist, i, j, dist, normal)
-        cluster, label = self._clusters(wants < H, i, j, pair_t, H)
-        sides = cross_clock_sides(i, j, dist, normal, label, f)
-        budget = f * np.maximum(ag.comm_range_m - r - r.max(), 0.0) / 2  # unseen agents
-        used = np.zeros(n)
+        bound = f * cmd.clearance_m / 2
+        wants = self._wants(bound, speed, cmd)
+        budget = np.full(n, np.inf)
+        label = np.arange(n)
+        cluster = wants < H
+        if cluster.any():
+            i, j, dist = self._pairs
+            edge = (f * dist / 2 < H * np.maximum(speed[i], speed[j])) & (cluster[i] | cluster[j])
+            if edge.any():
+                graph = coo_matrix((np.ones(int(edge.sum())), (i[edge], j[edge])), shape=(n, n))
+                label = connected_components(graph, directed=False)[1]
+                cluster[i[edge]] = cluster[j[edge]] = True
+            budget = cross_cluster_budget(ag.comm_range_m - r - r.max(), i, j, dist, label, f)
+            budget[~cluster] = np.inf
         tau = np.zeros(n)  # each agent's clock within the macro step
-        same = label[i] == label[j]
-        pairs = (i[same], j[same], dist[same], normal[same], pair_t[same])
+        used = np.zeros(n)  # how far its points have moved in it (the budget spent)
         rows = everyone
         rounds = 0
         while True:
-            h = self._substeps(rows, cluster, label, wants, pairs, H - tau, H)
-            cap = np.minimum(own, budget - used)
-            s = self._move(t + tau, q, h, cmd, ref_rate, rows, cap, twist, sides, pairs[:4])
+            h = np.full(n, np.inf)
+            scatter_min(h, label[rows], np.maximum(wants[rows], p.min_substep_s))
+            h = np.minimum(h[label], H - tau)
+            h[rows & ~cluster] = H  # one piece
+            cap = np.minimum(bound, budget - used)
+            s = self._move(t + tau, q, h, cmd, d_ref / H, rows, cap, twist)
             used += s
             tau = np.where(rows, tau + h, tau)
             rounds += 1
             rows = cluster & (H - tau > 1e-12)
             if not rows.any():
                 return q, rounds
-            cmd, (pi, pj, pd, pn) = self._local_command(
-                q, rows, label, cmd, tau, H, ref_rate, obstacles
-            )
+            cmd = self._local_command(q, rows, label, cmd, tau, H, d_ref / H, obstacles)
             speed, twist = self._speeds(q, cmd, rows)
-            own = self._own_bound(cmd.obstacle_gap_m)
-            wants = self._wants(q, own, speed, twist, cmd)
-            pairs = (pi, pj, pd, pn, self._pair_times(q, speed, twist, pi, pj, pd, pn))
+            bound = f * cmd.clearance_m / 2
+            wants = self._wants(bound, speed, cmd)
 
-    def _own_bound(self, obstacle_gap):
-        """How far each agent's points may move in one piece on its own account: f/2 of its
-        obstacle horizon nu_i - r_i and, for a holonomic agent, of its least obstacle gap (a
-        car's obstacles are held along their normals in :meth:`_move`)."""
-        ag = self.agents
-        gap = np.where(self._car, np.inf, obstacle_gap)
-        gap = np.minimum(ag.sensing_range_m - ag.half_diagonal_m, gap)
-        return self.params.guard_fraction * np.maximum(gap, 0.0) / 2
-
-    def _wants(self, q, bound, speed, twist, cmd: Command):
-        """The sub-step each agent asks for on its own account: its own bound over its
-        speed, at most its moving obstacles' time (each then closes at most f g / 2 of any
-        gap in it), and for a car the time it takes to come f g / 2 towards an obstacle.
-        Below min_substep_s this is not guaranteed: an obstacle that drives into an agent
-        faster than the agent can get away from it collides (as in traffic)."""
+    def _wants(self, bound, speed, cmd: Command):
+        """The sub-step each agent asks for: its guard bound over its speed, and at most its
+        moving obstacles' time (each then closes at most f g / 2 of any gap in it). Below
+        min_substep_s this is not guaranteed: an obstacle that drives into an agent faster
+        than the agent can get away from it collides (as in traffic)."""
         wants = np.divide(bound, speed, out=np.full(len(speed), np.inf), where=speed > 0)
-        wants = np.minimum(wants, cmd.obstacle_time_s)
-        if cmd.car_obstacles is not None and len(cmd.car_obstacles[0]):
-            agent, gap, normal, _ = cmd.car_obstacles
-            rate = self._approach_rates(q, speed, twist, agent, normal)
-            half = self.params.guard_fraction * np.maximum(gap, 0.0) / 2
-            hit = rate > 0
-            scatter_min(wants, agent[hit], half[hit] / rate[hit])
-        return wants
-
-    def _approach_rates(self, q, speed, twist, agent, normal):
-        """How fast each agent ``agent`` (k,) comes towards the unit direction ``normal``
-        (k, 2) at most: a holonomic agent's points' speed, a car's rate of
-        :func:`arc_approach_m` at its wanted speed (first order: only chooses sub-steps)."""
-        rate = speed[agent].copy()
-        cars = self._car[agent]
-        if cars.any() and twist is not None:
-            ag = self.agents
-            v_want, kappa = self._car_rates
-            k = self._car_slot[agent[cars]]
-            rate[cars] = arc_approach_m(
-                v_want[k], kappa[k], ag.wheelbase_m[agent[cars]], ag.half_diagonal_m[agent[cars]],
-                q[agent[cars], 2], normal[cars],
-            )  # fmt: skip
-        return rate
-
-    def _pair_times(self, q, speed, twist, i, j, dist, normal):
-        """How long each pair's bound of :meth:`_advance` lasts at the agents' speeds: f g / 2
-        over the faster side's approach rate. Only chooses the sub-steps: the cuts of
-        :meth:`_move` hold whatever they are."""
-        a_i = self._approach_rates(q, speed, twist, i, normal)
-        a_j = self._approach_rates(q, speed, twist, j, -normal)
-        faster = np.maximum(a_i, a_j)
-        g = self.params.guard_fraction * np.maximum(dist, 0.0) / 2
-        return np.divide(g, faster, out=np.full(len(g), np.inf), where=faster > 0)
-
-    def _clusters(self, seed, i, j, pair_t, H):
-        """(cluster mask, label): the agents that sub-step, and a clock label per agent (the
-        agents moving in one piece share the label n): the connected components of the
-        pairs whose time is below H, and the agents whose own time is (``seed``)."""
-        n = len(seed)
-        edge = pair_t < H
-        cluster = seed.copy()
-        if edge.any():
-            graph = coo_matrix((np.ones(int(edge.sum())), (i[edge], j[edge])), shape=(n, n))
-            label = connected_components(graph, directed=False)[1]
-            cluster[i[edge]] = cluster[j[edge]] = True
-        else:
-            label = np.arange(n)
-        return cluster, np.where(cluster, label, n)
-
-    def _substeps(self, rows, cluster, label, wants, pairs, left, H):
-        """Each agent's next sub-step: its cluster's, the least its members and its own
-        pairs ask for (at least ``min_substep_s``, at most what is left of H); H for the
-        agents moving in one piece."""
-        n = len(rows)
-        want = np.where(rows & cluster, wants, np.inf)
-        pi, _, _, _, pt = pairs
-        inner = cluster[pi]
-        scatter_min(want, pi[inner], pt[inner])
-        h = np.full(n + 1, np.inf)
-        scatter_min(h, label[rows], np.maximum(want[rows], self.params.min_substep_s))
-        h = np.minimum(h[label], left)
-        h[rows & ~cluster] = H  # one piece
-        return h
+        return np.minimum(wants, cmd.obstacle_time_s)
 
     def _speeds(self, q, cmd: Command, rows):
         """How fast each agent's points can move under cmd (its limits applied: this only
@@ -531,23 +425,24 @@ class FormationController:
             v_want, kappa = twist = self._car_twist(q, cmd, cars)
             fastest = np.maximum(np.abs(self.speed_mps[cars]), np.abs(v_want))
             speed[cars] = swept_bound_m(fastest, kappa, ag.wheelbase_m[cars], r[cars])
-            # for the approach rates: the cars' speeds signed as they would drive
-            self._car_rates = (np.where(v_want < 0, -fastest, fastest), kappa)
-            self._car_slot = np.cumsum(cars) - 1
         return speed, twist
 
-    def _wanted_motion(self, q, h, cmd: Command, ref_rate):
-        """The holonomic agents' motion over their sub-steps h (n,) (0: none) under cmd,
-        within their speed and turn-rate limits, before the guard: the goal term exact for a
-        reference moving linearly over the sub-step (escape points stand still), plus Euler
-        repulsion; zero where rho = 0."""
-        ag = self.agents
+    def _move(self, t, q, h, cmd: Command, ref_rate, rows, bound, twist):
+        """Move the agents ``rows`` over their sub-steps h (n,) in place (at their clocks t);
+        no point of agent i moves farther than bound_i. Returns how far each agent's points
+        moved at most (its guard's s_i; 0 outside rows)."""
+        ag, car = self.agents, self._car
+        r = ag.half_diagonal_m
+        h = np.where(rows, h, 0.0)
         gain = self._gain
+        # the goal term, exact for a reference moving linearly over the sub-step
+        # (escape points stand still), plus Euler repulsion; zero where rho = 0
         err = q - cmd.q_ref
         err[:, 2] = wrap_angle(err[:, 2])
         d_ref = np.where(cmd.tracking[:, None], ref_rate * h[:, None], 0.0)
         dq = d_ref - (1.0 - np.exp(-gain * h[:, None])) * err
         dq = cmd.rho[:, None] * dq + h[:, None] * cmd.repulse
+        # per-agent speed and turn-rate limits
         reach = np.multiply(ag.max_speed_mps, h, out=np.zeros(len(h)), where=h > 0)
         lin = np.hypot(dq[:, 0], dq[:, 1])
         over = lin > reach
@@ -555,81 +450,23 @@ class FormationController:
             dq[over, :2] *= (reach[over] / lin[over])[:, None]
         turn = np.multiply(ag.max_turn_rate_radps, h, out=np.zeros(len(h)), where=h > 0)
         dq[:, 2] = np.minimum(np.maximum(dq[:, 2], -turn), turn)
-        return dq
-
-    def _move(self, t, q, h, cmd: Command, ref_rate, rows, cap, twist, sides, pairs):
-        """Move the agents ``rows`` over their sub-steps h (n,) in place (at their clocks t),
-        under the guard of :meth:`_advance`: no point of agent i moves farther than cap_i;
-        each cross-clock side (``sides``) approaches by at most what is left of its budget
-        (spent here); each side of a same-clock pair (``pairs``: i, j, gap, normal at the
-        piece's start) by at most f g / 2; each car its obstacles as :meth:`_advance` says.
-        Returns how far each agent's points moved at most (0 outside rows)."""
-        ag, car, f = self.agents, self._car, self.params.guard_fraction
-        r = ag.half_diagonal_m
-        n = ag.n
-        h = np.where(rows, h, 0.0)
-        hol = rows & ~car
-        cars = car & rows
-        dq = self._wanted_motion(q, h, cmd, ref_rate)
-        dq[~hol] = 0.0
+        # the guard: no point of agent i moves farther than bound_i
+        bound = np.maximum(bound, 0.0)
         s = np.hypot(dq[:, 0], dq[:, 1]) + np.abs(dq[:, 2]) * r
-        cap = np.maximum(cap, 0.0)
-        # the sides of this piece: the cross-clock ones (with what is left of their budgets),
-        # and both sides of each same-clock pair (f g / 2); a pair in contact (no gap: never
-        # reached) freezes both
-        pi, pj, g, nrm = pairs
-        live = rows[pi] & rows[pj]
-        pi, pj, g, nrm = pi[live], pj[live], g[live], nrm[live]
-        m = len(sides.agent)
-        agent = np.concatenate([sides.agent, pi, pj])
-        towards = np.concatenate([sides.normal, nrm, -nrm])
-        half = f * np.maximum(g, 0.0) / 2
-        rem = np.concatenate([np.maximum(sides.rem, 0.0), half, half])
-        cap[agent[np.concatenate([sides.gap <= 0, g <= 0, g <= 0])]] = 0.0
-        if cmd.car_obstacles is not None and len(cmd.car_obstacles[0]):
-            oa, og, on, ov = cmd.car_obstacles
-            mine = rows[oa]
-            oa, og, on, ov = oa[mine], og[mine], on[mine], ov[mine]
-            closing = np.minimum((on * ov).sum(axis=1) * h[oa], 0.0)
-            agent = np.concatenate([agent, oa])
-            towards = np.concatenate([towards, on])
-            rem = np.concatenate([rem, np.maximum(f * np.maximum(og, 0.0) + closing, 0.0)])
-            cap[oa[og <= 0]] = 0.0
-        mine = rows[agent]
-        spent = np.zeros(len(agent))
+        over = s > bound
+        if over.any():
+            dq[over] *= (bound[over] / s[over])[:, None]
+            s[over] = bound[over]
+        dq[~rows] = 0.0
+        s[~rows] = 0.0
+        cars = car & rows
         if cars.any():
+            dq[cars] = 0.0
             v_want, kappa = twist
-            plan = self._car_plan(t[cars], h[cars], v_want, cars)
-            k = self._car_slot[agent]
-            on_car = mine & car[agent]
-            # the cut that keeps every side of each car within its remaining budget: its
-            # arc's approach scales at most linearly with the distance driven
-            want = arc_approach_m(
-                plan[2][k[on_car]], kappa[k[on_car]], ag.wheelbase_m[agent[on_car]],
-                r[agent[on_car]], q[agent[on_car], 2], towards[on_car],
-            )  # fmt: skip
-            alpha = np.ones(n)
-            _cut(alpha, agent[on_car], rem[on_car], want)
-            sweep = swept_bound_m(plan[2], kappa, ag.wheelbase_m[cars], r[cars])
-            bound = np.minimum(cap[cars], alpha[cars] * sweep)
-            q_car, s[cars], dist = self._car_apply(
-                t[cars], q[cars], h[cars], plan, kappa, bound, cars
+            q[cars], s[cars] = self._car_motion(
+                t[cars], q[cars], h[cars], v_want, kappa, bound[cars], cars
             )
-            spent[on_car] = arc_approach_m(
-                dist[k[on_car]], kappa[k[on_car]], ag.wheelbase_m[agent[on_car]],
-                r[agent[on_car]], q[agent[on_car], 2], towards[on_car],
-            )  # fmt: skip
-            q[cars] = q_car
-        # holonomic agents: every side within its budget, by its whole motion
-        on_hol = mine & hol[agent]
-        alpha = np.divide(cap, s, out=np.ones(n), where=s > cap)
-        _cut(alpha, agent[on_hol], rem[on_hol], s[agent[on_hol]])
-        alpha[~hol] = 1.0
-        dq *= alpha[:, None]
-        s[hol] *= alpha[hol]
-        spent[on_hol] = s[agent[on_hol]]
         q += dq
-        sides.rem -= spent[:m]  # the cross-clock sides spend their budgets
         return s
 
     def _local_command(self, q, rows, label, macro: Command, tau, H, ref_rate, obstacles):
@@ -637,12 +474,9 @@ class FormationController:
         tau (n,) into the macro step of length H: the potentials at the current poses, with
         the moving obstacles where they are at each agent's clock; the goal term towards the
         macro step's references, moved on along the formation's motion (``ref_rate`` per
-        second); Algorithm 1's rho and escape points as the macro step left them.
-
-        Returns the Command and the pairs of the clusters among themselves (i, j, gap,
-        normal from i towards j) at the current poses, for the guard's (C); the clearance
-        g_i^k counts the agent's own cluster and the obstacles only (the pairs of two clocks
-        are held by their budgets, :meth:`_advance`)."""
+        second); Algorithm 1's rho and escape points as the macro step left them. The
+        clearance g_i^k counts the agent's own cluster and the obstacles only (the rest is
+        in the budget of :meth:`_advance`)."""
         ag = self.agents
         n = ag.n
         r = ag.half_diagonal_m
@@ -651,15 +485,14 @@ class FormationController:
         i, j, sees_ij, sees_ji = self.agent_pairs(q)
         mine = rows[i] | rows[j]
         i, j, sees_ij, sees_ji = i[mine], j[mine], sees_ij[mine], sees_ji[mine]
+        # the pairs' share of the clearance is the own cluster's, both ways (not what each sees)
         unused = np.full(n, np.inf)
-        dist, normal = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, unused, unused.copy())
+        dist = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, unused, unused.copy())
         same = label[i] == label[j]
-        i, j, dist, normal = i[same], j[same], dist[same], normal[same]
-        scatter_min(clearance, i, dist)
-        scatter_min(clearance, j, dist)
-        obstacle_gap = np.full(n, np.inf)
-        _, obstacle_time, car_obstacles = self._obstacle_terms(
-            q, obstacles, rows, grad, clearance, obstacle_gap, tau, H
+        scatter_min(clearance, i[same], dist[same])
+        scatter_min(clearance, j[same], dist[same])
+        _, obstacle_time = self._obstacle_terms(
+            q, obstacles, rows, grad, clearance, np.full(n, np.inf), tau, H
         )
         q_ref = macro.q_ref.copy()
         q_ref_dot = macro.q_ref_dot.copy()
@@ -668,7 +501,7 @@ class FormationController:
         q_ref_dot[track] = ref_rate[track]
         repulse = self._repulse(grad)
         u = self._law(q, q_ref, q_ref_dot, macro.rho, repulse)
-        cmd = dataclasses.replace(
+        return dataclasses.replace(
             macro,
             q_ref=q_ref,
             q_ref_dot=q_ref_dot,
@@ -676,10 +509,7 @@ class FormationController:
             clearance_m=clearance,
             u=u,
             obstacle_time_s=obstacle_time,
-            obstacle_gap_m=obstacle_gap,
-            car_obstacles=car_obstacles,
         )
-        return cmd, (i, j, dist, normal)
 
     def _car_twist(self, q, cmd: Command, car):
         """The wanted rear-axle speeds and curvatures of the car-like agents ``car`` (a mask):
@@ -746,12 +576,16 @@ class FormationController:
         turn_cap = ag.max_turn_rate_radps[car] / np.maximum(np.abs(v), 1e-12)
         return v, np.minimum(np.maximum(kappa, -turn_cap), turn_cap)
 
-    def _car_plan(self, t, h, v_want, car):
-        """The car-like agents ``car`` (a mask; t, h theirs): (v0, v1, distance) they would
-        drive over h towards v_want. The speed changes within the vehicle's accel and decel
-        limits; a car changes its direction only after standing still for ``gear_change_s``
-        (a gear change: without it, a car with no accel limit could shuttle back and forth
-        within a step)."""
+    def _car_motion(self, t, q_car, h, v_want, kappa, bound, car):
+        """Move the car-like agents ``car`` (a mask; t, h, bound theirs) along their arcs;
+        returns their new poses and how far their points moved at most.
+
+        The speed changes within the vehicle's accel and decel limits; a car changes its
+        direction only after standing still for ``gear_change_s`` (a gear change: without
+        it, a car with no accel limit could shuttle back and forth within a step). The guard
+        then holds the swept bound S (core/vehicle.py) within f g_i / 2: where it would not,
+        the distance is cut to fit (a braking the guard forces, beyond decel if it must:
+        safety first)."""
         ag = self.agents
         v0 = self.speed_mps[car]
         gear = self._gear[car]
@@ -761,15 +595,7 @@ class FormationController:
         v1 = limited_speed(
             v0, v_want, h, ag.max_speed_mps[car], ag.max_accel_mps2[car], ag.max_decel_mps2[car]
         )
-        return v0, v1, 0.5 * (v0 + v1) * h
-
-    def _car_apply(self, t, q_car, h, plan, kappa, bound, car):
-        """Drive the planned distances along the arcs, cut so that the swept bound S
-        (core/vehicle.py) stays within ``bound`` (a braking the guard forces, beyond decel if
-        it must: safety first). Returns the new poses, how far their points moved at most,
-        and the distances driven."""
-        ag = self.agents
-        v0, v1, dist = (np.array(v, dtype=float) for v in plan)
+        dist = 0.5 * (v0 + v1) * h
         wheelbase, r = ag.wheelbase_m[car], ag.half_diagonal_m[car]
         sweep = swept_bound_m(dist, kappa, wheelbase, r)
         bound = np.maximum(bound, 0.0)
@@ -783,48 +609,18 @@ class FormationController:
         moved = dist != 0
         self._gear[np.flatnonzero(car)[moved]] = np.sign(dist[moved])
         sweep = np.minimum(swept_bound_m(dist, kappa, wheelbase, r), bound)
-        return arc_motion(q_car, dist, kappa, wheelbase), sweep, dist
+        return arc_motion(q_car, dist, kappa, wheelbase), sweep
 
 
-@dataclass
-class ClockSides:
-    """The (D) budgets of the pairs whose two agents are on different clocks in a macro step
-    (:meth:`FormationController._advance`): one row per side, the agent, the unit normal
-    towards the other agent, what is left of its f g / 2, and the pair's gap at the start."""
-
-    agent: np.ndarray
-    normal: np.ndarray
-    rem: np.ndarray
-    gap: np.ndarray
-
-
-def cross_clock_sides(i, j, gap_m, normal, label, guard_fraction) -> ClockSides:
-    """The sides of the pairs (i, j) (gaps gap_m, normals from i towards j) whose agents have
-    different clock labels, each with a budget of f / 2 of the pair's gap."""
+def cross_cluster_budget(horizon_m, i, j, gap_m, label, guard_fraction) -> np.ndarray:
+    """B_i of :meth:`FormationController._advance`: f / 2 times agent i's least gap to an
+    agent of another cluster (pairs i, j with gaps gap_m), or to its horizon_m (n,) for
+    those it does not see: how far its points may move, in all, over a macro step."""
+    budget = np.array(horizon_m, dtype=float)
     cross = label[i] != label[j]
-    gap = gap_m[cross]
-    half = guard_fraction * np.maximum(gap, 0.0) / 2
-    return ClockSides(
-        np.concatenate([i[cross], j[cross]]),
-        np.concatenate([normal[cross], -normal[cross]]),
-        np.concatenate([half, half]),
-        np.concatenate([gap, gap]),
-    )
-
-
-def _stack_rows(rows):
-    """The cars' obstacle rows of each kind as one (agent, gap, normal, velocity) tuple."""
-    if not rows:
-        return np.zeros(0, dtype=int), np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2))
-    return tuple(np.concatenate(parts) for parts in zip(*rows))
-
-
-def _cut(alpha, agent, rem, approach) -> None:
-    """alpha[agent] <= rem / approach where approach > 0, in place: the scale that keeps each
-    side's approach within what it may still use."""
-    hit = approach > rem
-    if hit.any():
-        scatter_min(alpha, agent[hit], rem[hit] / approach[hit])
+    scatter_min(budget, i[cross], gap_m[cross])
+    scatter_min(budget, j[cross], gap_m[cross])
+    return guard_fraction * np.maximum(budget, 0.0) / 2
 
 
 def _repulsion_slope(d, k, a, b, p):
@@ -880,7 +676,6 @@ __all__ = [
     "TRACKING",
     "Command",
     "FormationController",
-    "ClockSides",
-    "cross_clock_sides",
+    "cross_cluster_budget",
     "warm_up",
 ]

@@ -65,34 +65,6 @@ def swept_bound_m(distance_m, curvature_1pm, wheelbase_m, half_diagonal_m) -> np
     return s * (np.sqrt(1.0 + (0.5 * wheelbase_m * k) ** 2) + k * half_diagonal_m)
 
 
-def arc_approach_m(
-    distance_m, curvature_1pm, wheelbase_m, half_diagonal_m, heading_rad, normal
-) -> np.ndarray:
-    """How far the rectangle can come towards a unit direction ``normal`` (k, 2) while its
-    rear axle runs ``distance_m`` along an arc (each row one car and one direction): a bound
-    on n . (c(t) - c(0)) + r |phi(t) - phi(0)| at every point of the way, c the centre.
-
-    The centre moves at speed |v| sqrt(1 + (kappa L / 2)^2) in the direction psi = phi +
-    atan(kappa L / 2) (plus pi backwards), psi sweeping an interval of width |kappa s|; so
-    n . (c(t) - c(0)) is at most the centre's path length times the largest cos(psi - psi_n)
-    over that interval (1 where the interval holds psi_n), and no point turns about the centre
-    farther than r |kappa s|. At most :func:`swept_bound_m`; 0 driving straight away from n.
-    Scaling the distance by a in [0, 1] scales the bound by at most a (the interval shrinks).
-    """
-    s = np.asarray(distance_m, dtype=float)
-    k = np.asarray(curvature_1pm, dtype=float)
-    lever = 0.5 * np.asarray(wheelbase_m, dtype=float) * k
-    psi0 = np.asarray(heading_rad, dtype=float) + np.arctan(lever) + np.where(s < 0, np.pi, 0.0)
-    sweep = k * s  # the heading's (and psi's) change, signed
-    lo = np.minimum(psi0, psi0 + sweep)
-    psi_n = np.arctan2(normal[:, 1], normal[:, 0])
-    inside = np.mod(psi_n - lo, 2 * np.pi) <= np.abs(sweep)
-    best = np.maximum(np.cos(psi0 - psi_n), np.cos(psi0 + sweep - psi_n))
-    best = np.where(inside, 1.0, best)
-    path = np.abs(s) * np.sqrt(1.0 + lever**2)
-    return path * np.maximum(best, 0.0) + np.abs(sweep) * np.asarray(half_diagonal_m, dtype=float)
-
-
 def arc_motion(q: np.ndarray, distance_m, curvature_1pm, wheelbase_m) -> np.ndarray:
     """Centre poses after the rear axle has run ``distance_m`` (signed) along an arc of
     ``curvature_1pm`` (1/m, positive to the left), exactly."""
