@@ -33,6 +33,18 @@ def _point_rect2(px, py, x, y, c, s, hb, ha):
     return fx * fx + fy * fy, x + c * qx - s * qy, y + s * qx + c * qy, fx, fy
 
 
+def _edge_normal(axis, ci, si, cj, sj):
+    """The separating-axis candidates of two rectangles (headings as cos, sin): i's two axes,
+    then j's."""
+    if axis == 0:
+        return ci, si
+    if axis == 1:
+        return -si, ci
+    if axis == 2:
+        return cj, sj
+    return -sj, cj
+
+
 def _half_extent(b, a, c, s, ax, ay):
     return b / 2 * abs(c * ax + s * ay) + a / 2 * abs(-s * ax + c * ay)
 
@@ -77,14 +89,7 @@ def _rect_rect(xi, yi, ci, si, bi, ai, xj, yj, cj, sj, bj, aj, out, k):
     dx, dy = xj - xi, yj - yi
     sep = -math.inf
     for axis in range(4):
-        if axis == 0:
-            ax, ay = ci, si
-        elif axis == 1:
-            ax, ay = -si, ci
-        elif axis == 2:
-            ax, ay = cj, sj
-        else:
-            ax, ay = -sj, cj
+        ax, ay = _edge_normal(axis, ci, si, cj, sj)
         sp = (
             abs(dx * ax + dy * ay)
             - _half_extent(bi, ai, ci, si, ax, ay)
@@ -220,14 +225,8 @@ def sweep_separation1(x, y, phi, length, width, dx, dy, ox, oy, ophi, olength, o
     norm = math.hypot(dx, dy)
     best = -math.inf
     for k in range(5):
-        if k == 0:
-            ax, ay = c, s
-        elif k == 1:
-            ax, ay = -s, c
-        elif k == 2:
-            ax, ay = oc, os_
-        elif k == 3:
-            ax, ay = -os_, oc
+        if k < 4:
+            ax, ay = _edge_normal(k, c, s, oc, os_)
         elif norm > 0:
             ax, ay = -dy / norm, dx / norm
         else:
@@ -315,6 +314,7 @@ if HAVE_NUMBA:
     _accumulate = _jit(_accumulate)
     _point_rect2 = _jit(_point_rect2)
     _half_extent = _jit(_half_extent)
+    _edge_normal = _jit(_edge_normal)
     _rect_rect = _jit(_rect_rect)
     _rect_rect_all = _jit(_rect_rect_all)
     _rect_rect_pairs = _jit(_rect_rect_pairs)
