@@ -110,9 +110,7 @@ def _run(scenario: Scenario, out_dir, quiet: bool, stop, record_format="csv") ->
         observe(t, q, cmd, force=True)
         for k in range(1, steps + 1):
             dt = min(scenario.step_s, scenario.duration_s - t)
-            # the law at (t, q) is the one just recorded: evaluated once (Algorithm 1 keeps
-            # state, so a second evaluation at the same instant would be a second update)
-            q_new, _, ns = controller.step(t, q, dt, obstacles, first=cmd)
+            q_new, _, ns = controller.step(t, q, dt, obstacles)
             obstacles_new = obstacles.advanced(dt)
             t_new = k * scenario.step_s if k < steps else scenario.duration_s
             # the record at time t shows the pose at t against the references at t
