@@ -151,7 +151,7 @@ class Avoidance:
         self._progress_t = np.zeros(n)
         self._last_rho = np.ones(n)
         self._obstacle_index: dict = {}
-        self._geo = _Shapes(getattr(params, "kernel", "numba") != "numpy")
+        self._geo = _Shapes(params.kernel != "numpy")
 
     def remapped(self, old_of_new, length_m, width_m, car=None) -> "Avoidance":
         """The bookkeeping for a new set of agents: ``old_of_new[a]`` is new agent a's index

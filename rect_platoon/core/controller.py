@@ -34,6 +34,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from . import kernels
 from .avoidance import AGENT, CIRCLE, RECT, TRACKING, Avoidance
 from .formations import Formation
 from .geometry import point_rect, rect_circle_distance
@@ -663,8 +664,6 @@ def warm_up(params: ControlParams) -> None:
     first = ctl.command(0.0, q, near)
     ctl.step(0.0, q, 0.1, near, first=first)
     # Algorithm 1's one-shape kernels (engagements are rare in a first step)
-    from . import kernels
-
     kernels.point_rect_dist1(1.0, 1.0, 0.0, 0.0, 0.1, 3.0, 1.0)
     kernels.segment_rect_dist1(-5.0, 0.0, 5.0, 0.0, 0.0, 0.0, 0.1, 3.0, 1.0)
     kernels.sweep_separation1(0.0, 0.0, 0.0, 3.0, 1.0, 5.0, 0.0, 4.0, 0.5, 0.2, 3.0, 1.0)

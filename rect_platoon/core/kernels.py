@@ -33,6 +33,14 @@ def _point_rect2(px, py, x, y, c, s, hb, ha):
     return fx * fx + fy * fy, x + c * qx - s * qy, y + s * qx + c * qy, fx, fy
 
 
+def _vertex(x, y, c, s, hb, ha, v):
+    """Vertex v (0-3: front-left, front-right, rear-right, rear-left) of a rectangle with
+    half-length hb and half-width ha (heading as cos, sin), the order of geometry.vertices."""
+    hb = hb * (1.0 if v < 2 else -1.0)
+    ha = ha * (1.0 if v == 0 or v == 3 else -1.0)
+    return x + hb * c - ha * s, y + hb * s + ha * c
+
+
 def _edge_normal(axis, ci, si, cj, sj):
     """The separating-axis candidates of two rectangles (headings as cos, sin): i's two axes,
     then j's."""
@@ -59,15 +67,11 @@ def _rect_rect(xi, yi, ci, si, bi, ai, xj, yj, cj, sj, bj, aj, out, k):
     # wins, as np.argmin does; squared distances order the same way
     for side in range(2):
         for v in range(4):
-            sb = 1.0 if v < 2 else -1.0
-            sa = 1.0 if v == 0 or v == 3 else -1.0
             if side == 0:
-                hb, ha = bi / 2 * sb, ai / 2 * sa
-                vx, vy = xi + hb * ci - ha * si, yi + hb * si + ha * ci
+                vx, vy = _vertex(xi, yi, ci, si, bi / 2, ai / 2, v)
                 d2, cx, cy, gx, gy = _point_rect2(vx, vy, xj, yj, cj, sj, bj / 2, aj / 2)
             else:
-                hb, ha = bj / 2 * sb, aj / 2 * sa
-                vx, vy = xj + hb * cj - ha * sj, yj + hb * sj + ha * cj
+                vx, vy = _vertex(xj, yj, cj, sj, bj / 2, aj / 2, v)
                 d2, cx, cy, gx, gy = _point_rect2(vx, vy, xi, yi, ci, si, bi / 2, ai / 2)
             if d2 < best:
                 best, best_side, fx, fy = d2, side, gx, gy
@@ -196,10 +200,7 @@ def segment_rect_dist1(p0x, p0y, p1x, p1y, x, y, phi, length, width):
     sx, sy = p1x - p0x, p1y - p0y
     ss = sx * sx + sy * sy
     for v in range(4):
-        sb = 1.0 if v < 2 else -1.0
-        sa = 1.0 if v == 0 or v == 3 else -1.0
-        vx = x + sb * hb * c - sa * ha * s
-        vy = y + sb * hb * s + sa * ha * c
+        vx, vy = _vertex(x, y, c, s, hb, ha, v)
         best = min(best, _point_segment1(vx, vy, p0x, p0y, sx, sy, ss))
     # crossing: the segment in the body frame against the box (Liang-Barsky)
     dx0, dy0, dx1, dy1 = p0x - x, p0y - y, p1x - x, p1y - y
@@ -246,10 +247,7 @@ def vertices1(x, y, phi, length, width, inflate):
     c, s = math.cos(phi), math.sin(phi)
     out = np.empty((4, 2))
     for v in range(4):
-        hb = (length / 2 + inflate) * (1.0 if v < 2 else -1.0)
-        ha = (width / 2 + inflate) * (1.0 if v == 0 or v == 3 else -1.0)
-        out[v, 0] = x + hb * c - ha * s
-        out[v, 1] = y + hb * s + ha * c
+        out[v, 0], out[v, 1] = _vertex(x, y, c, s, length / 2 + inflate, width / 2 + inflate, v)
     return out
 
 
@@ -314,6 +312,7 @@ if HAVE_NUMBA:
     _accumulate = _jit(_accumulate)
     _point_rect2 = _jit(_point_rect2)
     _half_extent = _jit(_half_extent)
+    _vertex = _jit(_vertex)
     _edge_normal = _jit(_edge_normal)
     _rect_rect = _jit(_rect_rect)
     _rect_rect_all = _jit(_rect_rect_all)
