@@ -311,19 +311,31 @@ def _narrow_passage(step_s, model="bicycle"):
 @pytest.mark.parametrize("step_s", [0.05, 0.5])
 def test_narrow_passage(step_s, tmp_path):
     """scenarios/narrow_passage.toml (a 2 m gap between two parked cars, three 1.8 m wide
-    cars through it to goals beyond): never an overlap by shapely, whether they get through
-    or not; and all three should arrive (issue 12's liveness goal: not met yet, so an
-    expected failure, reported as such until it is met)."""
+    cars to goals beyond it): all three arrive, each through the gap (its centre inside the
+    gap, not round the parked cars), never an overlap by shapely, and with a margin: every
+    gap stays above half the braking margin of a car on its lane (CLEAR_MARGIN_M; without
+    the braking the cars queueing for the gap backed into each other to 1.5e-5 m)."""
     summary = run(_narrow_passage(step_s), tmp_path).summary
+    assert summary["formation_time_s"] is not None, "a car did not arrive"
+    tr = load_run(tmp_path).trajectories
+    inside = tr[(tr.x_m.abs() < 2.25) & (tr.y_m.abs() < 1.0)]
+    assert set(inside.agent_id) == set(tr.agent_id), "a car went round the parked cars"
     aa, ao = min_gaps(tmp_path)
-    assert aa > 0 and ao > 0, (aa, ao)
-    if summary["formation_time_s"] is None:
-        pytest.xfail(
-            "issue 12: not live yet (measured at stop 13, 40 s: 1 of 3 cars through at 0.05 s, "
-            "0 at 0.5 s, 2 by 60 s; holonomic agents 1 of 3): the obstacle potentials make the "
-            "gap a hill the goal term does not climb, and the escapes go round one parked car "
-            "into the other"
-        )
+    margin = controller_module.CLEAR_MARGIN_M / 2
+    assert aa > margin and ao > margin, (aa, ao)
+
+
+def test_narrow_passage_needs_the_lane(tmp_path, monkeypatch):
+    """Without the lane (a car that an obstacle blocks walks round its inflated corners, as
+    before), the cars stand at the mouth of the gap or go round: not all through."""
+    from rect_platoon.core import avoidance
+
+    monkeypatch.setattr(avoidance.Avoidance, "_find_lane", lambda self, *a: None)
+    scenario = _narrow_passage(0.5).with_overrides(duration_s=60.0)
+    summary = run(scenario, tmp_path).summary
+    tr = load_run(tmp_path).trajectories
+    inside = tr[(tr.x_m.abs() < 2.25) & (tr.y_m.abs() < 1.0)]
+    assert summary["formation_time_s"] is None or len(set(inside.agent_id)) < 3
 
 
 def test_car_compare_script_runs(tmp_path):

@@ -58,11 +58,20 @@ from .geometry import (
     vertices,
 )
 from .potentials import wrap_angle
+from .vehicle import PARK_HEADING_TOL_RAD, PARK_LATERAL_TOL_M
 
 AGENT, RECT, CIRCLE = "agent", "rect", "circle"
 TRACKING, ESCAPING, YIELDING = "tracking", "escaping", "yielding"
 _OCTAGON_STRETCH = 1.0 / np.cos(np.pi / 8)
 LOS_MARGIN_M = 0.1  # clearance beyond the half-diagonal for a vertex to count as in sight
+# a car's lane to its goal (Avoidance._engage_lane): candidates every LANE_STEP_M across the
+# obstacle; clear when the car, swept along it, keeps LANE_MARGIN_M off every obstacle sensed
+LANE_STEP_M = 0.02
+LANE_MARGIN_M = 0.05
+LANE_TIGHT_M = 1.0  # where the lane passes closer than this to an obstacle, it is tight
+LANE_ALONG_TOL_M = 0.3  # lined up at the entry: this near it along the lane, ...
+LANE_QUEUE_LENGTHS = 2.5  # a car waits this many lengths behind a higher-priority car lining up
+LANE_PATIENCE_S = 30.0  # a car that has not passed the gap this long after it took the lane
 _TRACKING_REF = (None, 0)  # the stall clock's reference while an agent tracks its formation
 
 
@@ -114,6 +123,32 @@ class Engagement:
     room: np.ndarray | None = None  # "make room": the one point to back off to
     backup: np.ndarray | None = None  # a car backing up before it drives on to the waypoint
     backed_up: bool = False  # it has, once, on this engagement
+    lane: "Lane | None" = None  # a car's lane past the obstacle (Avoidance._engage_lane)
+
+
+@dataclass
+class Lane:
+    """A car's straight lane to its standing goal through a gap (Avoidance._engage_lane).
+
+    Points on it are given by their distance before the goal along ``direction``: the car
+    lines up with it at ``entry`` (stage 1, a pose it parks into), then drives along it to
+    ``exit``, past the obstacles (stage 2)."""
+
+    goal: np.ndarray
+    direction: np.ndarray
+    entry: float
+    exit: float
+    t_start: float
+    stage: int = 1
+
+    def point(self, before_goal_m: float) -> np.ndarray:
+        return self.goal - self.direction * before_goal_m
+
+    def frame(self, p) -> tuple[float, float]:
+        """(distance before the goal, offset to the left) of point p."""
+        dx, dy = np.asarray(p, dtype=float) - self.goal
+        ex, ey = self.direction
+        return float(-(dx * ex + dy * ey)), float(ex * dy - ey * dx)
 
 
 def escape_frame_angle(origin, goal) -> float:
@@ -152,6 +187,8 @@ class Avoidance:
         self._last_rho = np.ones(n)
         self._obstacle_index: dict = {}
         self._geo = _Shapes(params.kernel != "numpy")
+        self._lane_miss: list[tuple | None] = [None] * n  # (key, t) of the last lane not found
+        self.on_lane = np.zeros(n, dtype=bool)  # cars following a lane now (_follow_lane)
 
     def remapped(self, old_of_new, length_m, width_m, car=None) -> "Avoidance":
         """The bookkeeping for a new set of agents: ``old_of_new[a]`` is new agent a's index
@@ -182,6 +219,8 @@ class Avoidance:
             new._progress_dist[a] = self._progress_dist[o]
             new._progress_t[a] = self._progress_t[o]
             new._last_rho[a] = self._last_rho[o]
+            new._lane_miss[a] = self._lane_miss[o]
+            new.on_lane[a] = self.on_lane[o]
         return new
 
     # ----- the objects an agent can engage ------------------------------------------------
@@ -227,7 +266,9 @@ class Avoidance:
         """One pass of Algorithm 1 at time t.
 
         close_pairs: (i, j) with i seeing j and d_ij < mu_m (ordered both ways).
-        close_obstacles: (i, kind, k) with i sensing obstacle k and gap < mu_obstacle_m.
+        close_obstacles: (i, kind, k, near) with i sensing obstacle k and gap < mu_obstacle_m
+            (near True), or, for a car, within the reach of its lane search (near False:
+            only a lane is engaged, :meth:`_engage_lane`).
         goal: (n, 2) where each agent is heading for: its formation point, looked ahead along
             the formation's motion (the paper's frame and corridor use p_if itself, which is
             useless for a moving formation: a tracking agent sits on it, so "the way to it"
@@ -248,6 +289,10 @@ class Avoidance:
         keys = {RECT: obstacles.rect_keys, CIRCLE: obstacles.circle_keys}
         self._obstacle_index = {(kind, key): k for kind in keys for k, key in enumerate(keys[kind])}
         stuck = np.zeros(self.n, dtype=bool)
+        self.on_lane[:] = False
+        # Choice: a lane is looked for by a car off the road whose goal stands still (a goal
+        # point, a parking slot: the goal is its formation point itself, not looked ahead)
+        lanes = self.car & ~agents.keep_lane & np.all(goal == qf[:, :2], axis=1)
         r = self.half_diag
         free = ~np.fromiter(map(bool, self.engaged), dtype=bool, count=self.n)
         dist = np.hypot(q[:, 0] - qf[:, 0], q[:, 1] - qf[:, 1]) + r * np.abs(
@@ -257,8 +302,8 @@ class Avoidance:
         if far.size:
             stuck[far] = self._stalled_tracking(far, t, dist[far])
         # lines 3-8, with the "in the way" test, and sides (18-21)
-        for i, key in [(i, (AGENT, j)) for i, j in close_pairs] + [
-            (i, (kind, keys[kind][k])) for i, kind, k in close_obstacles
+        for i, key, near in [(i, (AGENT, j), True) for i, j in close_pairs] + [
+            (i, (kind, keys[kind][k]), near) for i, kind, k, near in close_obstacles
         ]:
             if key in self.engaged[i] or (
                 key[0] == AGENT and not stuck[i] and self.params.agent_engagement == "stuck"
@@ -266,7 +311,14 @@ class Avoidance:
                 continue
             shape = self._shape(key, q, agents, obstacles)
             if self._blocks(i, key, shape, q, for_engaging=True):
-                self._engage(i, key, shape, t, q, formation_heading)
+                if (
+                    lanes[i]
+                    and key[0] != AGENT
+                    and self._engage_lane(i, key, t, q, agents, obstacles, formation_heading)
+                ):
+                    continue
+                if near:
+                    self._engage(i, key, shape, t, q, formation_heading)
             elif key[0] == AGENT and stuck[i]:
                 # stuck beside a neighbour that is not in the way: the two are turning into
                 # each other. Move to where the agent fits turned, then carry on.
@@ -279,7 +331,9 @@ class Avoidance:
             for key in list(eng):
                 shape = self._shape(key, q, agents, obstacles)
                 if shape is None or (
-                    eng[key].room is None and not self._blocks(i, key, shape, q, for_engaging=False)
+                    eng[key].room is None
+                    and eng[key].lane is None  # a lane ends in _follow_lane
+                    and not self._blocks(i, key, shape, q, for_engaging=False)
                 ):
                     del eng[key]
             if not eng:
@@ -292,6 +346,9 @@ class Avoidance:
                 key = self._target_key[i]
             e = eng[key]
             shape = self._shape(key, q, agents, obstacles)
+            if e.lane is not None:
+                self._follow_lane(i, key, e, shape, t, q, agents, obstacles, formation_heading)
+                continue
             self.target[i] = self._waypoints(i, e, shape)[e.waypoint]
             if e.backup is not None:
                 dist = float(np.hypot(*(q[i, :2] - e.backup)))
@@ -440,6 +497,141 @@ class Avoidance:
             eng.waypoint = self._first_vertex(i, eng, shape, origin, phi_e)
         self.engaged[i][key] = eng
 
+    def _engage_lane(self, i, key, t, q, agents, obstacles, formation_heading) -> bool:
+        """Choice (cars): a lane past the obstacle ``key`` instead of the walk round it.
+
+        The walk round one obstacle's inflated corners cannot find a gap between two (a car
+        between two parked cars: the escape points of one lie across the other), and a car
+        gets through a tight gap only lined up with it. So a car that an obstacle blocks first
+        looks for a straight lane to its goal: the lines through the goal and points every
+        LANE_STEP_M across the obstacle (on the line through its centre across the way, as far
+        as the two half-diagonals and a metre either side); a lane is clear when the car's
+        rectangle, lined up with it and swept along it from abreast of the car to the goal,
+        keeps LANE_MARGIN_M off every obstacle the car senses. Of the clear lanes it takes the
+        one nearest the straight way in direction (another lane it already follows, if it
+        has one: one lane past all of them) and follows it (:meth:`_follow_lane`). Returns
+        False when no lane is clear: then the walk, as for any agent.
+        """
+        lane = next((e.lane for e in self.engaged[i].values() if e.lane is not None), None)
+        miss = self._lane_miss[i]
+        if lane is None and miss is not None and miss[0] == key:
+            if t - miss[1] < self.params.stall_time_s:  # looked for lately: not again yet
+                return False
+        if lane is None:
+            lane = self._find_lane(i, key, t, q, agents, obstacles)
+        if lane is None:
+            self._lane_miss[i] = (key, t)
+            return False
+        self.frame_origin[i] = q[i, :2].copy()
+        self.frozen_heading[i] = formation_heading[i]
+        self.engaged[i][key] = Engagement(key[0], key[1], t, 0, 0, lane=lane)
+        return True
+
+    def _sensed_rects(self, i, p, agents, obstacles) -> np.ndarray:
+        """(m, 5) the rectangles agent i at p senses, circles as their bounding squares."""
+        sense = agents.sensing_range_m[i]
+        rects = [r for r in obstacles.rects if point_rect(p[0], p[1], *r).dist <= sense]
+        rects += [
+            (c[0], c[1], 0.0, 2 * c[2], 2 * c[2])
+            for c in obstacles.circles
+            if np.hypot(c[0] - p[0], c[1] - p[1]) - c[2] <= sense
+        ]
+        return np.array(rects, dtype=float).reshape(-1, 5)
+
+    def _find_lane(self, i, key, t, q, agents, obstacles) -> "Lane | None":
+        """The clear lane of :meth:`_engage_lane` nearest the straight way, or None; its
+        entry is the first point where the car on it would pass within LANE_TIGHT_M of an
+        obstacle, its exit a car length past the last."""
+        p, goal = q[i, :2], np.asarray(self.goal[i], dtype=float)
+        way = goal - p
+        dist = float(np.hypot(*way))
+        if dist < 1e-9:
+            return None
+        u = way / dist
+        across = np.array([-u[1], u[0]])
+        shape = self._shape(key, q, agents, obstacles)
+        centre = np.array(shape[:2], dtype=float)
+        extent = shape[2] if key[0] == CIRCLE else 0.5 * np.hypot(shape[3], shape[4])
+        reach = extent + self.half_diag[i] + 1.0
+        offsets = np.arange(-reach, reach + LANE_STEP_M / 2, LANE_STEP_M)
+        gate = centre + offsets[:, None] * across
+        d = goal - gate
+        d /= np.hypot(d[:, 0], d[:, 1])[:, None]
+        along = (goal - p) @ d.T  # how far the goal is along each lane, from abreast of the car
+        start = goal - along[:, None] * d
+        heading = np.arctan2(d[:, 1], d[:, 0])
+        clear = along > 0
+        L, W = self.length[i], self.width[i]
+        rects = self._sensed_rects(i, p, agents, obstacles)
+        for o in rects:
+            sep = sweep_separation(
+                start[:, 0], start[:, 1], heading, L, W, along * d[:, 0], along * d[:, 1], *o
+            )
+            clear &= sep >= LANE_MARGIN_M
+        if not clear.any():
+            return None
+        turn = np.abs(wrap_angle(heading - np.arctan2(u[1], u[0])))
+        k = int(np.argmin(np.where(clear, turn, np.inf)))
+        # where on it the car passes close to an obstacle (samples every 0.25 m)
+        before = np.arange(0.0, along[k] + 0.25, 0.25)
+        at = goal - before[:, None] * d[k]
+        gap = np.full(len(before), np.inf)
+        for o in rects:
+            dd = rect_rect_distance(at[:, 0], at[:, 1], heading[k], L, W, *o).dist
+            gap = np.minimum(gap, dd)
+        tight = before[gap < LANE_TIGHT_M]
+        if not tight.size:
+            return None  # nothing is close on it: the straight way does
+        return Lane(goal, d[k], float(tight.max()), float(max(tight.min() - L, 0.0)), t)
+
+    def _follow_lane(self, i, key, e, shape, t, q, agents, obstacles, formation_heading):
+        """A car on its lane (:meth:`_engage_lane`). Stage 1: its reference is the entry pose
+        (the lane's point ``entry``, turned along it), parked into as a standing slot is
+        (core/vehicle.py's park: it backs up and drives in again until it is lined up); once
+        within LANE_ALONG_TOL_M of it along the lane, and within park's tolerances across it
+        and in heading, stage 2: the exit pose, driven to along the lane. There the lane ends
+        (every engagement on it). A car still on stage 1 LANE_PATIENCE_S after it took the
+        lane gives it up for the walk round the obstacle."""
+        lane = e.lane
+        self.on_lane[i] = True
+        before, left = lane.frame(q[i, :2])
+        theta = float(np.arctan2(lane.direction[1], lane.direction[0]))
+        psi = abs(float(wrap_angle(q[i, 2] - theta)))
+        lined_up = abs(left) < PARK_LATERAL_TOL_M and psi < PARK_HEADING_TOL_RAD
+        if lane.stage == 1 and lined_up and before < lane.entry + LANE_ALONG_TOL_M:
+            lane.stage = 2
+        if lane.stage == 2 and before <= lane.exit + self.params.eps_m:
+            for k in [k for k, x in self.engaged[i].items() if x.lane is lane]:
+                del self.engaged[i][k]
+            self.on_lane[i] = False
+            self.target[i] = np.nan
+            self._target_key[i] = None
+            if self.engaged[i]:
+                self._choose_target(i, q, agents, obstacles)
+            return
+        if lane.stage == 1 and t - lane.t_start > LANE_PATIENCE_S:
+            for k in [k for k, x in self.engaged[i].items() if x.lane is lane]:
+                del self.engaged[i][k]
+            self.on_lane[i] = False
+            self._engage(i, key, shape, t, q, formation_heading)
+            self._choose_target(i, q, agents, obstacles)
+            return
+        self.frozen_heading[i] = theta
+        if lane.stage == 2:
+            self.target[i] = lane.point(lane.exit)
+            return
+        # Choice: cars queue for a gap by priority (lines 14-17): one of higher priority
+        # lining up at an entry near this one (within two car lengths) goes first; this car's
+        # slot is LANE_QUEUE_LENGTHS of its lengths farther back for each (room for the one
+        # ahead to back up and drive in again)
+        mine = lane.point(lane.entry)
+        ahead = 0
+        for j in range(i):
+            other = next((x.lane for x in self.engaged[j].values() if x.lane is not None), None)
+            if other is not None and other.stage == 1:
+                ahead += np.hypot(*(other.point(other.entry) - mine)) < 2 * self.length[i]
+        self.target[i] = lane.point(lane.entry + ahead * LANE_QUEUE_LENGTHS * self.length[i])
+
     def _make_room(self, i, key, t, q, qf, agents, obstacles, formation_heading):
         """Choice: the escape point of a turning conflict (the paper has none).
 
@@ -517,8 +709,11 @@ class Avoidance:
         phi_e = escape_frame_angle(origin, self.goal[i])
         best, best_key, best_point = np.inf, None, None
         for key, e in self.engaged[i].items():
-            shape = self._shape(key, q, agents, obstacles)
-            point = self._waypoints(i, e, shape)[e.waypoint]
+            if e.lane is not None:
+                point = e.lane.point(e.lane.entry if e.lane.stage == 1 else e.lane.exit)
+            else:
+                shape = self._shape(key, q, agents, obstacles)
+                point = self._waypoints(i, e, shape)[e.waypoint]
             xe, _ = to_frame(point, origin, phi_e)
             if abs(xe) < best:
                 best, best_key, best_point = abs(xe), key, point

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from itertools import repeat
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -51,6 +52,12 @@ from .potentials import repulsion, wrap_angle
 from .vehicle import arc_motion, limited_speed, nearest_twist, park, swept_bound_m
 
 VERLET_SKIN_M = 2.0  # margin of the neighbour list: searched again after 1 m of motion
+# a car's way ahead (FormationController._clear_arc_twist): sampled every CLEAR_STEP_M along
+# its arc, over its stopping distance plus CLEAR_LOOKAHEAD_M; clear when CLEAR_MARGIN_M off
+CLEAR_STEP_M = 0.02
+CLEAR_LOOKAHEAD_M = 0.5
+CLEAR_MARGIN_M = 0.02
+LANE_REACH_LENGTHS = 3.0  # a car looks for a lane past obstacles this many lengths away
 
 
 @dataclass(frozen=True)
@@ -64,6 +71,8 @@ class Command:
     obstacle_time_s (n,) is the longest sub-step agent i's moving obstacles allow;
     agent_gap_m, obstacle_gap_m (n,) are each agent's least gap to the agents in range (it
     sees them or they see it) and to the obstacles it senses (inf where there are none).
+    repulse_agents (n, 3), where there are car-like agents: the collision potential's part of
+    repulse alone, without the obstacles' (:meth:`FormationController._clear_arc_twist`).
     """
 
     rho: np.ndarray
@@ -78,6 +87,7 @@ class Command:
     obstacle_time_s: np.ndarray
     agent_gap_m: np.ndarray | None = None
     obstacle_gap_m: np.ndarray | None = None
+    repulse_agents: np.ndarray | None = None
 
 
 class FormationController:
@@ -155,6 +165,7 @@ class FormationController:
             close_pairs = [(a, b) for a, b in zip(i[close & sees_ij], j[close & sees_ij])]
             close_pairs += [(b, a) for a, b in zip(i[close & sees_ji], j[close & sees_ji])]
         self._pairs = (i, j, dist)  # the pairs in range and their gaps, for step()
+        grad_agents = grad.copy() if self._car.any() else None
         close_obstacles, obstacle_time = self._obstacle_terms(
             q, obstacles, None, grad, clearance, obstacle_gap
         )
@@ -190,6 +201,7 @@ class FormationController:
             obstacle_time,
             agent_gap,
             obstacle_gap,
+            None if grad_agents is None else self._repulse(grad_agents),
         )
 
     def _repulse(self, grad):
@@ -289,8 +301,12 @@ class FormationController:
                 ai[moving],
                 p.guard_fraction * np.maximum(od.dist[moving], 0.0) / (2 * v[moving]),
             )
-            close = od.dist < p.mu_obstacle_m
-            close_obstacles += [(a, kind, b) for a, b in zip(ai[close], ok[close])]
+            # Algorithm 1 sees the obstacles within mu_obstacle_m; a car also those within
+            # LANE_REACH_LENGTHS of its lengths (for a lane, Avoidance._engage_lane)
+            near = od.dist < p.mu_obstacle_m
+            lane_reach = np.maximum(p.mu_obstacle_m, LANE_REACH_LENGTHS * ag.length_m[ai])
+            close = near | (self._car[ai] & (od.dist < lane_reach))
+            close_obstacles += list(zip(ai[close], repeat(kind), ok[close], near[close]))
         return close_obstacles, obstacle_time
 
     # ----- the integrator -------------------------------------------------------------------
@@ -366,7 +382,7 @@ class FormationController:
         d_ref = ref1 - ref0
         d_ref[:, 2] = wrap_angle(d_ref[:, 2])
         everyone = np.ones(n, dtype=bool)
-        speed, twist = self._speeds(q, cmd, everyone)
+        speed, twist = self._speeds(q, cmd, everyone, obstacles)
         bound = f * cmd.clearance_m / 2
         wants = self._wants(bound, speed, cmd)
         budget = np.full(n, np.inf)
@@ -399,7 +415,7 @@ class FormationController:
             if not rows.any():
                 return q, rounds
             cmd = self._local_command(q, rows, label, cmd, tau, H, d_ref / H, obstacles)
-            speed, twist = self._speeds(q, cmd, rows)
+            speed, twist = self._speeds(q, cmd, rows, obstacles)
             bound = f * cmd.clearance_m / 2
             wants = self._wants(bound, speed, cmd)
 
@@ -411,7 +427,7 @@ class FormationController:
         wants = np.divide(bound, speed, out=np.full(len(speed), np.inf), where=speed > 0)
         return np.minimum(wants, cmd.obstacle_time_s)
 
-    def _speeds(self, q, cmd: Command, rows):
+    def _speeds(self, q, cmd: Command, rows, obstacles: Obstacles):
         """How fast each agent's points can move under cmd (its limits applied: this only
         keeps sub-steps from being needlessly short; the guard holds whatever they are), and
         the car-like agents' wanted (speed, curvature), for the agents ``rows``."""
@@ -423,7 +439,7 @@ class FormationController:
         twist = None
         cars = car & rows
         if cars.any():
-            v_want, kappa = twist = self._car_twist(q, cmd, cars)
+            v_want, kappa = twist = self._car_twist(q, cmd, cars, obstacles)
             fastest = np.maximum(np.abs(self.speed_mps[cars]), np.abs(v_want))
             speed[cars] = swept_bound_m(fastest, kappa, ag.wheelbase_m[cars], r[cars])
         return speed, twist
@@ -492,6 +508,7 @@ class FormationController:
         same = label[i] == label[j]
         scatter_min(clearance, i[same], dist[same])
         scatter_min(clearance, j[same], dist[same])
+        grad_agents = grad.copy() if self._car.any() else None
         _, obstacle_time = self._obstacle_terms(
             q, obstacles, rows, grad, clearance, np.full(n, np.inf), tau, H
         )
@@ -510,9 +527,10 @@ class FormationController:
             clearance_m=clearance,
             u=u,
             obstacle_time_s=obstacle_time,
+            repulse_agents=None if grad_agents is None else self._repulse(grad_agents),
         )
 
-    def _car_twist(self, q, cmd: Command, car):
+    def _car_twist(self, q, cmd: Command, car, obstacles: Obstacles):
         """The wanted rear-axle speeds and curvatures of the car-like agents ``car`` (a mask):
         the twist nearest the command [49] that a car can drive (core/vehicle.py), within the
         turn-rate limit."""
@@ -527,7 +545,9 @@ class FormationController:
         # Choice: a standing slot (a lattice, a goal point) is parked into (vehicle.park),
         # where the car may reverse; the repulsion and rho act on the parking twist as on [49].
         moving = cmd.tracking[car] & np.any(cmd.q_ref_dot[car] != 0, axis=1)
-        standing = cmd.tracking[car] & ~moving & ag.reverse[car]
+        # Choice: so is a lane's entry and exit pose (Avoidance._follow_lane)
+        on_lane = self.avoidance.on_lane[car]
+        standing = ((cmd.tracking[car] & ~moving) | on_lane) & ag.reverse[car]
         state = np.zeros(int(car.sum()), dtype=int)
         if standing.any():
             v_p, k_p, state[standing] = park(
@@ -574,8 +594,134 @@ class FormationController:
         pushed = np.any(cmd.repulse[car] != 0, axis=1) | (cmd.rho[car] == 0)
         reverse = ag.reverse[car] & ~(moving & ~pushed)
         v, kappa = nearest_twist(u, q[car, 2], wheelbase, km, p.car_heading_weight_m, reverse)
+        if cmd.repulse_agents is not None:
+            self._clear_arc_twist(q, cmd, car, u, v, kappa, reverse, obstacles)
         turn_cap = ag.max_turn_rate_radps[car] / np.maximum(np.abs(v), 1e-12)
         return v, np.minimum(np.maximum(kappa, -turn_cap), turn_cap)
+
+    def _clear_arc_twist(self, q, cmd: Command, car, u, v, kappa, reverse, obstacles):
+        """Choice (a car on a lane, Avoidance._follow_lane): the obstacle potential [32] is
+        dropped while the car's own way is clear. ``v``, ``kappa`` (the twists of the cars
+        ``car``) are changed in place.
+
+        Why. [32] keeps a holonomic agent off an obstacle by pushing it away; a car can only
+        brake or steer, and near an obstacle the push along its heading is a hill: in a gap
+        with 0.1 m to spare either side it pushes back at up to about 130 m/s (c1 = 1e4,
+        k_obstacle = 1e-5) against the goal term's c1 k1 |p - p_d| (25 m/s at 25 m), so a car
+        stops at the mouth of a gap it fits through (scenarios/narrow_passage.toml).
+
+        The rule. The twist nearest the law without the obstacle push is looked at: the
+        rectangle is moved along its arc (forwards or backwards as it wants to drive) over
+        its stopping distance and CLEAR_LOOKAHEAD_M, sampled every CLEAR_STEP_M; if the arc
+        keeps CLEAR_MARGIN_M (plus half the distance a point moves between two samples) off
+        every obstacle it senses and every agent it sees (where they are now), past the
+        first sample, the car drives that twist, its speed capped so that it can stop (at
+        its max_decel_mps2, and within a macro step) before the first sample that does not.
+        Otherwise (the arc is blocked at once, or an obstacle that moves is in range, whose
+        future the arc does not know) the push stays, as in [49]. The collision potential
+        between agents is kept either way. Safety does not rest on this: the guard holds
+        whatever the twist.
+        """
+        ag, p = self.agents, self.params
+        idx = np.flatnonzero(car)
+        rows = np.flatnonzero(self.avoidance.on_lane[idx] & ~ag.keep_lane[idx])
+        if not rows.size:
+            return
+        c = idx[rows]
+        u_a = u[rows] - cmd.repulse[c] + cmd.repulse_agents[c]
+        v_a, k_a = nearest_twist(
+            u_a, q[c, 2], ag.wheelbase_m[c], ag.max_curvature_1pm[c], p.car_heading_weight_m,
+            reverse[rows],
+        )  # fmt: skip
+        for k, i in enumerate(c):
+            free = self._free_arc(q, float(v_a[k]), float(k_a[k]), i, obstacles)
+            if free is None:
+                continue
+            # the speed from which it stops within ``free`` though it first runs a macro step
+            # H at its present speed and then one at the new: |v0| H + v H + v^2 / (2 dec)
+            dec, H = ag.max_decel_mps2[i], p.max_substep_s
+            room = max(free - abs(self.speed_mps[i]) * H, 0.0)
+            if np.isfinite(dec):
+                cap = dec * (np.sqrt(H * H + 2.0 * room / dec) - H)
+            else:
+                cap = room / H
+            v[rows[k]] = np.sign(v_a[k]) * min(abs(v_a[k]), cap)
+            kappa[rows[k]] = k_a[k]
+
+    def _stopping_reach(self, i, speed):
+        """How far ahead car(s) i look at ``speed``: a macro step's run, the braking distance
+        at max_decel_mps2 and CLEAR_LOOKAHEAD_M."""
+        dec = self.agents.max_decel_mps2[i]
+        with np.errstate(divide="ignore"):
+            brake = np.where(np.isfinite(dec), speed**2 / (2.0 * dec), 0.0)
+        return speed * self.params.max_substep_s + brake + CLEAR_LOOKAHEAD_M
+
+    def _free_arc(self, q, v, kappa, i, obstacles: Obstacles):
+        """How far car i can drive from its pose q[i] along the arc (v's sign, curvature
+        kappa) keeping CLEAR_MARGIN_M off the static obstacles it senses and the agents it
+        sees: inf if it can over its look-ahead; None if it cannot even start, or a moving
+        obstacle is in range (see :meth:`_clear_arc_twist`)."""
+        ag = self.agents
+        qi = q[i]
+        sense = ag.sensing_range_m[i]
+        shapes = []
+        for kind, arr, vel in (
+            (RECT, obstacles.rects, obstacles.rect_velocity),
+            (CIRCLE, obstacles.circles, obstacles.circle_velocity),
+        ):
+            if not len(arr):
+                continue
+            if kind == RECT:
+                near = point_rect(qi[0], qi[1], *arr.T).dist <= sense
+            else:
+                near = np.hypot(arr[:, 0] - qi[0], arr[:, 1] - qi[1]) - arr[:, 2] <= sense
+            if np.any(near & np.any(vel != 0, axis=1)):
+                return None
+            shapes.append((kind, arr[near]))
+        seen = np.hypot(q[:, 0] - qi[0], q[:, 1] - qi[1]) <= ag.comm_range_m[i]
+        seen[i] = False
+        others = np.flatnonzero(seen)
+        # an agent counts where it is now, grown by how far it may still go (its stopping
+        # reach: a car; a holonomic agent a macro step at its speed limit)
+        their = np.where(
+            self._car[others],
+            self._stopping_reach(others, np.abs(self.speed_mps[others])) - CLEAR_LOOKAHEAD_M,
+            ag.max_speed_mps[others] * self.params.max_substep_s,
+        )
+        shapes.append(
+            (AGENT, np.column_stack([q[others], ag.length_m[others], ag.width_m[others], their]))
+        )
+        wheelbase, r = ag.wheelbase_m[i], ag.half_diagonal_m[i]
+        fastest = max(abs(v), abs(self.speed_mps[i]))
+        reach = min(float(self._stopping_reach(i, fastest)), sense) if v != 0 else 0.0
+        count = int(np.ceil(reach / CLEAR_STEP_M)) + 1
+        s = np.sign(v) * CLEAR_STEP_M * np.arange(count)
+        poses = arc_motion(np.repeat(qi[None, :], count, axis=0), s, kappa, wheelbase)
+        gap = np.full(count, np.inf)
+        for kind, o in shapes:
+            if not len(o):
+                continue
+            pk = np.repeat(np.arange(count), len(o))
+            ok = np.tile(np.arange(len(o)), count)
+            x, y, h = poses[pk, 0], poses[pk, 1], poses[pk, 2]
+            length, width = np.full(len(pk), ag.length_m[i]), np.full(len(pk), ag.width_m[i])
+            if kind == RECT:
+                d = pair_distance(x, y, h, length, width, *o[ok].T, use_numba=self._numba).dist
+            elif kind == AGENT:
+                oo = o[ok]
+                d = pair_distance(x, y, h, length, width, *oo[:, :5].T, use_numba=self._numba)
+                d = d.dist - oo[:, 5]
+            else:
+                d = rect_circle_distance(x, y, h, length, width, *o[ok].T).dist
+            np.minimum.at(gap, pk, d)
+        slack = 0.5 * float(swept_bound_m(CLEAR_STEP_M, kappa, wheelbase, r))
+        clear = gap >= CLEAR_MARGIN_M + slack
+        if clear.all():
+            return np.inf
+        first = int(np.argmin(clear))
+        if first <= 1:
+            return None
+        return (first - 1) * CLEAR_STEP_M
 
     def _car_motion(self, t, q_car, h, v_want, kappa, bound, car):
         """Move the car-like agents ``car`` (a mask; t, h, bound theirs) along their arcs;

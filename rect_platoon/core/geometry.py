@@ -255,21 +255,23 @@ def sweep_separation(x, y, phi, length, width, dx, dy, ox, oy, ophi, olength, ow
     normals are the rectangle's two axes and the normal of the sweep, so a separating-axis
     test over those and the other rectangle's two axes is exact for overlap: positive means
     the sweep misses the other rectangle (and is then a lower bound of the gap), zero or
-    negative means the rectangle would touch it on the way. Scalars only.
+    negative means the rectangle would touch it on the way. Scalars (a float back), or arrays
+    that broadcast together (one separation each).
     """
     c, s = np.cos(phi), np.sin(phi)
     oc, os_ = np.cos(ophi), np.sin(ophi)
-    axes = [(c, s), (-s, c), (oc, os_), (-os_, oc)]
     norm = np.hypot(dx, dy)
-    if norm > 0:
-        axes.append((-dy / norm, dx / norm))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # no sweep: the rectangle's own first axis once more (it changes nothing)
+        nx, ny = np.where(norm > 0, -dy / norm, c), np.where(norm > 0, dx / norm, s)
     best = -np.inf
-    for ax, ay in axes:
+    for ax, ay in [(c, s), (-s, c), (oc, os_), (-os_, oc), (nx, ny)]:
         centre = x * ax + y * ay
         shift = dx * ax + dy * ay
         h = _half_extent(length, width, c, s, ax, ay)
-        lo, hi = min(centre, centre + shift) - h, max(centre, centre + shift) + h
+        lo = np.minimum(centre, centre + shift) - h
+        hi = np.maximum(centre, centre + shift) + h
         oc_ = ox * ax + oy * ay
         oh = _half_extent(olength, owidth, oc, os_, ax, ay)
-        best = max(best, oc_ - oh - hi, lo - (oc_ + oh))
-    return float(best)
+        best = np.maximum(best, np.maximum(oc_ - oh - hi, lo - (oc_ + oh)))
+    return float(best) if np.ndim(best) == 0 else best
