@@ -261,7 +261,17 @@ class Avoidance:
 
     # ----- the algorithm ------------------------------------------------------------------
     def update(
-        self, t, q, qf, goal, agents, obstacles, close_pairs, close_obstacles, formation_heading
+        self,
+        t,
+        q,
+        qf,
+        goal,
+        agents,
+        obstacles,
+        close_pairs,
+        close_obstacles,
+        formation_heading,
+        lane_cars=None,
     ):
         """One pass of Algorithm 1 at time t.
 
@@ -274,6 +284,8 @@ class Avoidance:
             useless for a moving formation: a tracking agent sits on it, so "the way to it"
             has no direction. Choice: p_if + lookahead_s * pdot_if).
         formation_heading: phi_if(t) for every agent (frozen into phi_id on events).
+        lane_cars: (n,) bool, the cars that look for a lane (:meth:`_engage_lane`; none if
+            not given).
         Returns rho (n,) and mode (n,); the escape point of each agent (NaN while it tracks
         its formation) is left in ``self.target``, its heading reference in
         ``self.frozen_heading``.
@@ -290,9 +302,7 @@ class Avoidance:
         self._obstacle_index = {(kind, key): k for kind in keys for k, key in enumerate(keys[kind])}
         stuck = np.zeros(self.n, dtype=bool)
         self.on_lane[:] = False
-        # Choice: a lane is looked for by a car off the road whose goal stands still (a goal
-        # point, a parking slot: the goal is its formation point itself, not looked ahead)
-        lanes = self.car & ~agents.keep_lane & np.all(goal == qf[:, :2], axis=1)
+        lanes = np.zeros(self.n, dtype=bool) if lane_cars is None else lane_cars
         r = self.half_diag
         free = ~np.fromiter(map(bool, self.engaged), dtype=bool, count=self.n)
         dist = np.hypot(q[:, 0] - qf[:, 0], q[:, 1] - qf[:, 1]) + r * np.abs(

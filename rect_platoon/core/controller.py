@@ -166,8 +166,11 @@ class FormationController:
             close_pairs += [(b, a) for a, b in zip(i[close & sees_ji], j[close & sees_ji])]
         self._pairs = (i, j, dist)  # the pairs in range and their gaps, for step()
         grad_agents = grad.copy() if self._car.any() else None
+        # Choice: a car off the road whose slot stands still (a goal point, a parking slot)
+        # looks for a lane past what blocks it (Avoidance._engage_lane)
+        lane_cars = self._car & ~ag.keep_lane & np.all(q_f_dot == 0, axis=1)
         close_obstacles, obstacle_time = self._obstacle_terms(
-            q, obstacles, None, grad, clearance, obstacle_gap
+            q, obstacles, None, grad, clearance, obstacle_gap, lane_cars=lane_cars
         )
 
         ahead = p.lookahead_s * q_f_dot[:, :2]
@@ -175,7 +178,7 @@ class FormationController:
         cap = self.avoidance.alpha / np.maximum(reach, 1e-12)
         goal = q_f[:, :2] + ahead * np.minimum(1.0, cap)[:, None]
         rho, mode = self.avoidance.update(
-            t, q, q_f, goal, ag, obstacles, close_pairs, close_obstacles, q_f[:, 2]
+            t, q, q_f, goal, ag, obstacles, close_pairs, close_obstacles, q_f[:, 2], lane_cars
         )
         target = self.avoidance.target
         tracking = np.isnan(target[:, 0])
@@ -244,12 +247,15 @@ class FormationController:
         p = self.params
         return np.array([p.c1 * p.k1, p.c1 * p.k1, p.c2 * p.k2])
 
-    def _obstacle_terms(self, q, obstacles, rows, grad, clearance, obstacle_gap, tau=None, H=0.0):
+    def _obstacle_terms(
+        self, q, obstacles, rows, grad, clearance, obstacle_gap, tau=None, H=0.0, lane_cars=None
+    ):
         """The obstacle potential [32] of the agents ``rows`` (a mask; None: all), added in
         place to grad, clearance and obstacle_gap; returns the close obstacles (agent, kind,
         index) for Algorithm 1 and each agent's obstacle time: the longest sub-step its
         moving obstacles allow, unseen ones included. ``tau`` (n,): each agent sees the moving
-        obstacles where they are that long after ``obstacles`` (at most H)."""
+        obstacles where they are that long after ``obstacles`` (at most H). ``lane_cars`` (n,)
+        bool: the cars that look for lanes (they also get the obstacles within their reach)."""
         p, ag = self.params, self.agents
         r = ag.half_diagonal_m
         v_max = float(obstacles.speeds_mps.max(initial=0.0))
@@ -301,11 +307,13 @@ class FormationController:
                 ai[moving],
                 p.guard_fraction * np.maximum(od.dist[moving], 0.0) / (2 * v[moving]),
             )
-            # Algorithm 1 sees the obstacles within mu_obstacle_m; a car also those within
-            # LANE_REACH_LENGTHS of its lengths (for a lane, Avoidance._engage_lane)
+            # Algorithm 1 sees the obstacles within mu_obstacle_m; the lane_cars also those
+            # within LANE_REACH_LENGTHS of their lengths (for a lane, Avoidance._engage_lane)
             near = od.dist < p.mu_obstacle_m
-            lane_reach = np.maximum(p.mu_obstacle_m, LANE_REACH_LENGTHS * ag.length_m[ai])
-            close = near | (self._car[ai] & (od.dist < lane_reach))
+            close = near
+            if lane_cars is not None and lane_cars.any():
+                lane_reach = np.maximum(p.mu_obstacle_m, LANE_REACH_LENGTHS * ag.length_m[ai])
+                close = near | (lane_cars[ai] & (od.dist < lane_reach))
             close_obstacles += list(zip(ai[close], repeat(kind), ok[close], near[close]))
         return close_obstacles, obstacle_time
 
@@ -637,16 +645,18 @@ class FormationController:
             free = self._free_arc(q, float(v_a[k]), float(k_a[k]), i, obstacles)
             if free is None:
                 continue
-            # the speed from which it stops within ``free`` though it first runs a macro step
-            # H at its present speed and then one at the new: |v0| H + v H + v^2 / (2 dec)
-            dec, H = ag.max_decel_mps2[i], p.max_substep_s
-            room = max(free - abs(self.speed_mps[i]) * H, 0.0)
-            if np.isfinite(dec):
-                cap = dec * (np.sqrt(H * H + 2.0 * room / dec) - H)
-            else:
-                cap = room / H
-            v[rows[k]] = np.sign(v_a[k]) * min(abs(v_a[k]), cap)
+            v[rows[k]] = np.sign(v_a[k]) * min(abs(v_a[k]), self._safe_speed(i, free))
             kappa[rows[k]] = k_a[k]
+
+    def _safe_speed(self, i, free):
+        """The speed from which car i stops within ``free`` metres though it first runs a
+        macro step H at its present speed and then one at the new: |v0| H + v H + v^2 / (2 dec)
+        <= free."""
+        dec, H = self.agents.max_decel_mps2[i], self.params.max_substep_s
+        room = max(free - abs(self.speed_mps[i]) * H, 0.0)
+        if np.isfinite(dec):
+            return dec * (np.sqrt(H * H + 2.0 * room / dec) - H)
+        return room / H
 
     def _stopping_reach(self, i, speed):
         """How far ahead car(s) i look at ``speed``: a macro step's run, the braking distance
