@@ -385,3 +385,18 @@ def test_a_car_that_keeps_its_lane_is_not_pushed_out_of_it():
     # stands, as its reference does)
     assert np.abs(kept[:, 1]).max() < 1e-9 and np.abs(kept[:, 2]).max() < 1e-9
     assert np.abs(kept[:, 0]).max() < 1e-9
+
+
+def test_narrow_sweep_script_runs(tmp_path):
+    # scripts/narrow_sweep.py (the narrow passage from random starts, docs/cars.md), tiny
+    import subprocess
+    import sys
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "narrow_sweep.py"
+    r = subprocess.run(
+        [sys.executable, str(script), "--seeds", "1", "--steps", "0.5", "--duration", "3",
+         "--workers", "1", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "step 0.5 s: all arrive in 0 of 1" in r.stdout, r.stdout

@@ -71,6 +71,7 @@ LANE_MARGIN_M = 0.05
 LANE_TIGHT_M = 1.0  # where the lane passes closer than this to an obstacle, it is tight
 LANE_ALONG_TOL_M = 0.3  # lined up at the entry: this near it along the lane, ...
 LANE_QUEUE_LENGTHS = 2.5  # a car waits this many lengths behind a higher-priority car lining up
+_LANE_EXIT = -2  # the stall clock's waypoint while a car drives its lane to the exit
 LANE_PATIENCE_S = 30.0  # a car that has not passed the gap this long after it took the lane
 _TRACKING_REF = (None, 0)  # the stall clock's reference while an agent tracks its formation
 
@@ -610,6 +611,9 @@ class Avoidance:
         lined_up = abs(left) < PARK_LATERAL_TOL_M and psi < PARK_HEADING_TOL_RAD
         if lane.stage == 1 and lined_up and before < lane.entry + LANE_ALONG_TOL_M:
             lane.stage = 2
+        elif lane.stage == 2 and self._stalled(i, t, before, key, _LANE_EXIT):
+            # stuck in the gap's mouth (not lined up well enough to go in): line up again
+            lane.stage = 1
         if lane.stage == 2 and before <= lane.exit + self.params.eps_m:
             for k in [k for k, x in self.engaged[i].items() if x.lane is lane]:
                 del self.engaged[i][k]
