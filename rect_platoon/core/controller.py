@@ -622,9 +622,10 @@ class FormationController:
         rectangle is moved along its arc (forwards or backwards as it wants to drive) over
         its stopping distance and CLEAR_LOOKAHEAD_M, sampled every CLEAR_STEP_M; if the arc
         keeps CLEAR_MARGIN_M (plus half the distance a point moves between two samples) off
-        every obstacle it senses and every agent it sees (where they are now), past the
-        first sample, the car drives that twist, its speed capped so that it can stop (at
-        its max_decel_mps2, and within a macro step) before the first sample that does not.
+        every obstacle it senses and every agent it sees (where it is now, grown by how far
+        it may still go), past the first sample, the car drives that twist, its speed capped
+        so that it can stop (at its max_decel_mps2, and within a macro step) before the first
+        sample that does not.
         Otherwise (the arc is blocked at once, or an obstacle that moves is in range, whose
         future the arc does not know) the push stays, as in [49]. The collision potential
         between agents is kept either way. Safety does not rest on this: the guard holds
@@ -723,7 +724,7 @@ class FormationController:
                 d = d.dist - oo[:, 5]
             else:
                 d = rect_circle_distance(x, y, h, length, width, *o[ok].T).dist
-            np.minimum.at(gap, pk, d)
+            scatter_min(gap, pk, d)
         slack = 0.5 * float(swept_bound_m(CLEAR_STEP_M, kappa, wheelbase, r))
         clear = gap >= CLEAR_MARGIN_M + slack
         if clear.all():
