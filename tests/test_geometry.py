@@ -771,3 +771,22 @@ def test_scalar_kernels_match_the_numpy_geometry(seed):
             vertices(x, y, phi, length, width, inflate=inflate),
             atol=1e-12,
         )
+
+
+def test_sweep_separation_over_arrays_is_the_scalar_one_each():
+    # the lane search of Avoidance sweeps hundreds of candidate lanes in one call
+    rng = np.random.default_rng(7)
+    n = 400
+    args = [
+        rng.uniform(-5, 5, n), rng.uniform(-5, 5, n), rng.uniform(-np.pi, np.pi, n),
+        rng.uniform(1, 5, n), rng.uniform(0.5, 2, n),
+        np.where(rng.random(n) < 0.1, 0.0, rng.uniform(-8, 8, n)), rng.uniform(-8, 8, n),
+        rng.uniform(-5, 5, n), rng.uniform(-5, 5, n), rng.uniform(-np.pi, np.pi, n),
+        rng.uniform(1, 5, n), rng.uniform(0.5, 2, n),
+    ]  # fmt: skip
+    args[6] = np.where(args[5] == 0.0, 0.0, args[6])  # a tenth: no sweep at all
+    together = sweep_separation(*args)
+    one_by_one = [sweep_separation(*(float(a[k]) for a in args)) for k in range(n)]
+    assert together.shape == (n,)
+    assert np.array_equal(together, np.array(one_by_one))
+    assert (together > 0).any() and (together <= 0).any()
