@@ -1,8 +1,8 @@
 """The narrow passage from random starts: scenarios/narrow_passage.toml with its three cars
 placed at random, one line per run, then the counts.
 
-    python scripts/narrow_sweep.py [--seeds 10] [--steps 0.05 0.5] [--duration 100]
-                                   [--workers 2] [--out runs/narrow_sweep]
+    python scripts/narrow_sweep.py [--seeds 10] [--first 0] [--steps 0.05 0.5]
+                                   [--duration 100] [--workers 2] [--out runs/narrow_sweep]
 
 Each seed (numpy's default_rng) draws three start poses: x in [-35, -10] m, y in [-4, 4] m,
 heading in [-0.4, 0.4] rad, the cars' centres at least 6 m apart; the parked cars, the goals
@@ -57,13 +57,15 @@ def one(job):
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--seeds", type=int, default=10)
+    p.add_argument("--seeds", type=int, default=10, help="how many seeds")
+    p.add_argument("--first", type=int, default=0, help="the first seed")
     p.add_argument("--steps", type=float, nargs="+", default=[0.05, 0.5])
     p.add_argument("--duration", type=float, default=100.0)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", default="runs/narrow_sweep")
     a = p.parse_args(argv)
-    jobs = [(s, st, a.duration, a.out) for st in a.steps for s in range(a.seeds)]
+    seeds = range(a.first, a.first + a.seeds)
+    jobs = [(s, st, a.duration, a.out) for st in a.steps for s in seeds]
     rows = []
     with ProcessPoolExecutor(a.workers) as ex:
         for seed, step_s, formed, through, cars, parked in ex.map(one, jobs):
