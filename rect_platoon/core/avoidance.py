@@ -523,7 +523,7 @@ class Avoidance:
         has one: one lane past all of them) and follows it (:meth:`_follow_lane`). Returns
         False when no lane is clear: then the walk, as for any agent.
         """
-        lane = next((e.lane for e in self.engaged[i].values() if e.lane is not None), None)
+        lane = self._lane_of(i)
         miss = self._lane_miss[i]
         if lane is None and miss is not None and miss[0] == key:
             if t - miss[1] < self.params.stall_time_s:  # looked for lately: not again yet
@@ -538,16 +538,22 @@ class Avoidance:
         self.engaged[i][key] = Engagement(key[0], key[1], t, 0, 0, lane=lane)
         return True
 
+    def _lane_of(self, i) -> "Lane | None":
+        """The lane agent i follows (one for all its engagements on it), or None."""
+        return next((e.lane for e in self.engaged[i].values() if e.lane is not None), None)
+
+    def _drop_lane(self, i, lane) -> None:
+        """End every engagement of agent i on ``lane``."""
+        for key in [k for k, e in self.engaged[i].items() if e.lane is lane]:
+            del self.engaged[i][key]
+        self.on_lane[i] = False
+
     def _sensed_rects(self, i, p, agents, obstacles) -> np.ndarray:
         """(m, 5) the rectangles agent i at p senses, circles as their bounding squares."""
-        sense = agents.sensing_range_m[i]
-        rects = [r for r in obstacles.rects if point_rect(p[0], p[1], *r).dist <= sense]
-        rects += [
-            (c[0], c[1], 0.0, 2 * c[2], 2 * c[2])
-            for c in obstacles.circles
-            if np.hypot(c[0] - p[0], c[1] - p[1]) - c[2] <= sense
-        ]
-        return np.array(rects, dtype=float).reshape(-1, 5)
+        rects, circles = obstacles.within(p[0], p[1], agents.sensing_range_m[i])
+        c = obstacles.circles[circles]
+        squares = np.column_stack([c[:, :2], np.zeros(len(c)), 2 * c[:, 2], 2 * c[:, 2]])
+        return np.vstack([obstacles.rects[rects], squares])
 
     def _find_lane(self, i, key, t, q, agents, obstacles) -> "Lane | None":
         """The clear lane of :meth:`_engage_lane` nearest the straight way, or None; its
@@ -615,18 +621,14 @@ class Avoidance:
             # stuck in the gap's mouth (not lined up well enough to go in): line up again
             lane.stage = 1
         if lane.stage == 2 and before <= lane.exit + self.params.eps_m:
-            for k in [k for k, x in self.engaged[i].items() if x.lane is lane]:
-                del self.engaged[i][k]
-            self.on_lane[i] = False
+            self._drop_lane(i, lane)
             self.target[i] = np.nan
             self._target_key[i] = None
             if self.engaged[i]:
                 self._choose_target(i, q, agents, obstacles)
             return
         if lane.stage == 1 and t - lane.t_start > LANE_PATIENCE_S:
-            for k in [k for k, x in self.engaged[i].items() if x.lane is lane]:
-                del self.engaged[i][k]
-            self.on_lane[i] = False
+            self._drop_lane(i, lane)
             self._engage(i, key, shape, t, q, formation_heading)
             self._choose_target(i, q, agents, obstacles)
             return
@@ -641,7 +643,7 @@ class Avoidance:
         mine = lane.point(lane.entry)
         ahead = 0
         for j in range(i):
-            other = next((x.lane for x in self.engaged[j].values() if x.lane is not None), None)
+            other = self._lane_of(j)
             if other is not None and other.stage == 1:
                 ahead += np.hypot(*(other.point(other.entry) - mine)) < 2 * self.length[i]
         self.target[i] = lane.point(lane.entry + ahead * LANE_QUEUE_LENGTHS * self.length[i])

@@ -71,7 +71,7 @@ class Command:
     obstacle_time_s (n,) is the longest sub-step agent i's moving obstacles allow;
     agent_gap_m, obstacle_gap_m (n,) are each agent's least gap to the agents in range (it
     sees them or they see it) and to the obstacles it senses (inf where there are none).
-    repulse_agents (n, 3), where there are car-like agents: the collision potential's part of
+    repulse_agents (n, 3), where a car may drive on a lane: the collision potential's part of
     repulse alone, without the obstacles' (:meth:`FormationController._clear_arc_twist`).
     """
 
@@ -165,10 +165,11 @@ class FormationController:
             close_pairs = [(a, b) for a, b in zip(i[close & sees_ij], j[close & sees_ij])]
             close_pairs += [(b, a) for a, b in zip(i[close & sees_ji], j[close & sees_ji])]
         self._pairs = (i, j, dist)  # the pairs in range and their gaps, for step()
-        grad_agents = grad.copy() if self._car.any() else None
         # Choice: a car off the road whose slot stands still (a goal point, a parking slot)
-        # looks for a lane past what blocks it (Avoidance._engage_lane)
+        # looks for a lane past what blocks it (Avoidance._engage_lane); only such a car
+        # uses the push without the obstacles' (_clear_arc_twist)
         lane_cars = self._car & ~ag.keep_lane & np.all(q_f_dot == 0, axis=1)
+        grad_agents = grad.copy() if lane_cars.any() or self.avoidance.on_lane.any() else None
         close_obstacles, obstacle_time = self._obstacle_terms(
             q, obstacles, None, grad, clearance, obstacle_gap, lane_cars=lane_cars
         )
@@ -516,7 +517,7 @@ class FormationController:
         same = label[i] == label[j]
         scatter_min(clearance, i[same], dist[same])
         scatter_min(clearance, j[same], dist[same])
-        grad_agents = grad.copy() if self._car.any() else None
+        grad_agents = grad.copy() if self.avoidance.on_lane.any() else None
         _, obstacle_time = self._obstacle_terms(
             q, obstacles, rows, grad, clearance, np.full(n, np.inf), tau, H
         )
@@ -674,51 +675,44 @@ class FormationController:
         obstacle is in range (see :meth:`_clear_arc_twist`)."""
         ag = self.agents
         qi = q[i]
-        sense = ag.sensing_range_m[i]
-        shapes = []
-        for kind, arr, vel in (
-            (RECT, obstacles.rects, obstacles.rect_velocity),
-            (CIRCLE, obstacles.circles, obstacles.circle_velocity),
-        ):
-            if not len(arr):
-                continue
-            if kind == RECT:
-                near = point_rect(qi[0], qi[1], *arr.T).dist <= sense
-            else:
-                near = np.hypot(arr[:, 0] - qi[0], arr[:, 1] - qi[1]) - arr[:, 2] <= sense
-            if np.any(near & np.any(vel != 0, axis=1)):
-                return None
-            shapes.append((kind, arr[near]))
+        rects, circles = obstacles.within(qi[0], qi[1], ag.sensing_range_m[i])
+        moving = np.any(obstacles.rect_velocity[rects] != 0) or np.any(
+            obstacles.circle_velocity[circles] != 0
+        )
+        if moving:
+            return None
         seen = np.hypot(q[:, 0] - qi[0], q[:, 1] - qi[1]) <= ag.comm_range_m[i]
         seen[i] = False
         others = np.flatnonzero(seen)
-        # an agent counts where it is now, grown by how far it may still go (its stopping
-        # reach: a car; a holonomic agent a macro step at its speed limit)
-        their = np.where(
+        # every rectangle with how much it is grown: an obstacle not at all, an agent by how
+        # far it may still go (its stopping reach: a car; a holonomic agent a macro step at
+        # its speed limit)
+        grow = np.where(
             self._car[others],
             self._stopping_reach(others, np.abs(self.speed_mps[others])) - CLEAR_LOOKAHEAD_M,
             ag.max_speed_mps[others] * self.params.max_substep_s,
         )
-        shapes.append(
-            (AGENT, np.column_stack([q[others], ag.length_m[others], ag.width_m[others], their]))
-        )
+        boxes = np.vstack([
+            np.column_stack([obstacles.rects[rects], np.zeros(int(rects.sum()))]),
+            np.column_stack([q[others], ag.length_m[others], ag.width_m[others], grow]),
+        ])  # fmt: skip
+        discs = obstacles.circles[circles]
         wheelbase, r = ag.wheelbase_m[i], ag.half_diagonal_m[i]
         fastest = max(abs(v), abs(self.speed_mps[i]))
-        reach = min(float(self._stopping_reach(i, fastest)), sense) if v != 0 else 0.0
+        reach = min(float(self._stopping_reach(i, fastest)), ag.sensing_range_m[i])
+        reach = reach if v != 0 else 0.0
         count = int(np.ceil(reach / CLEAR_STEP_M)) + 1
         s = np.sign(v) * CLEAR_STEP_M * np.arange(count)
         poses = arc_motion(np.repeat(qi[None, :], count, axis=0), s, kappa, wheelbase)
         gap = np.full(count, np.inf)
-        for kind, o in shapes:
+        for o in (boxes, discs):
             if not len(o):
                 continue
             pk = np.repeat(np.arange(count), len(o))
             ok = np.tile(np.arange(len(o)), count)
             x, y, h = poses[pk, 0], poses[pk, 1], poses[pk, 2]
             length, width = np.full(len(pk), ag.length_m[i]), np.full(len(pk), ag.width_m[i])
-            if kind == RECT:
-                d = pair_distance(x, y, h, length, width, *o[ok].T, use_numba=self._numba).dist
-            elif kind == AGENT:
+            if o is boxes:
                 oo = o[ok]
                 d = pair_distance(x, y, h, length, width, *oo[:, :5].T, use_numba=self._numba)
                 d = d.dist - oo[:, 5]

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .geometry import half_diagonal
+from .geometry import half_diagonal, point_rect
 
 
 def _positive(name: str, value: float, strict: bool = True, finite: bool = True) -> None:
@@ -316,6 +316,13 @@ class Obstacles:
     def speeds_mps(self) -> np.ndarray:
         """Speeds of the rectangles, then of the circles."""
         return np.hypot(*np.vstack([self.rect_velocity, self.circle_velocity]).T)
+
+    def within(self, x: float, y: float, range_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """Which rectangles and which circles come within ``range_m`` of the point (x, y)
+        (their nearest point): two boolean masks."""
+        rects = point_rect(x, y, *self.rects.T).dist <= range_m
+        circles = np.hypot(self.circles[:, 0] - x, self.circles[:, 1] - y) - self.circles[:, 2]
+        return rects, circles <= range_m
 
     def advanced(self, dt_s: float) -> "Obstacles":
         """The same obstacles dt_s later, each moved at its velocity."""
