@@ -400,3 +400,28 @@ def test_narrow_sweep_script_runs(tmp_path):
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert "step 0.5 s: all arrive in 0 of 1" in r.stdout, r.stdout
+
+
+@pytest.mark.parametrize("turn_about", [True, False])
+def test_a_car_whose_moving_slot_stays_behind_it_turns_about(turn_about, monkeypatch):
+    # a car outside the paper's circle, facing outwards (where seed 14 of the bicycle circle
+    # left one): its slot runs round inside the circle, always behind it. Standing, it would
+    # wait for ever; it turns about (forwards, full lock) and catches the slot up.
+    f = Formation("circle", 1, radius_m=20.0, omega_radps=0.5)
+    agents = Agents([3.0], [1.0], model="bicycle", reverse=False)
+    c = FormationController(ControlParams(), agents, f)
+    if not turn_about:
+        monkeypatch.setattr(controller_module, "turn_about", lambda u, h, v, k, *_: (v, k))
+    a = 0.55
+    q = np.array([[24.6 * np.cos(a), 24.6 * np.sin(a), a]])
+    t, moved = 0.0, 0.0
+    while t < 30.0:
+        q2, _, _ = c.step(t, q, 0.05, Obstacles())
+        moved += np.hypot(*(q2[0, :2] - q[0, :2]))
+        q, t = q2, t + 0.05
+    qf, _ = f.reference(t)
+    err = np.hypot(*(q[0, :2] - qf[0, :2]))
+    if turn_about:
+        assert err < 0.5
+    else:
+        assert moved == 0.0 and err > 5.0  # what the rule is for: without it, it stands

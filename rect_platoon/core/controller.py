@@ -49,7 +49,7 @@ from .kernels import (
 from .model import Agents, ControlParams, Obstacles
 from .neighbours import neighbour_pairs, obstacle_candidates
 from .potentials import repulsion, wrap_angle
-from .vehicle import arc_motion, limited_speed, nearest_twist, park, swept_bound_m
+from .vehicle import arc_motion, limited_speed, nearest_twist, park, swept_bound_m, turn_about
 
 VERLET_SKIN_M = 2.0  # margin of the neighbour list: searched again after 1 m of motion
 # a car's way ahead (FormationController._clear_arc_twist): sampled every CLEAR_STEP_M along
@@ -603,6 +603,15 @@ class FormationController:
         pushed = np.any(cmd.repulse[car] != 0, axis=1) | (cmd.rho[car] == 0)
         reverse = ag.reverse[car] & ~(moving & ~pushed)
         v, kappa = nearest_twist(u, q[car, 2], wheelbase, km, p.car_heading_weight_m, reverse)
+        # Choice: a car that follows its moving slot forwards only and stands though its
+        # command does not (the slot is behind it) turns about (vehicle.turn_about); not on
+        # a road, where it waits for its slot to come
+        about = moving & ~pushed & ~keep
+        if about.any():
+            v[about], kappa[about] = turn_about(
+                u[about], q[car][about, 2], v[about], kappa[about], km[about],
+                ag.max_speed_mps[car][about],
+            )  # fmt: skip
         if cmd.repulse_agents is not None:
             self._clear_arc_twist(q, cmd, car, u, v, kappa, reverse, obstacles)
         turn_cap = ag.max_turn_rate_radps[car] / np.maximum(np.abs(v), 1e-12)

@@ -136,6 +136,28 @@ def nearest_twist(u, heading_rad, wheelbase_m, max_curvature_1pm, heading_weight
     return cand_v[rows, best], cand_k[rows, best]
 
 
+def turn_about(u, heading_rad, v, kappa, max_curvature_1pm, max_speed_mps):
+    """A car that may not reverse and whose nearest twist stands still though its command
+    does not (what it follows is behind it) turns about: full lock towards the side the
+    command points to, at the command's speed (within max_speed_mps). Returns (v, kappa),
+    unchanged where the car moves or its command is zero.
+
+    Choice. Standing, such a car waits for ever when what it follows stays behind it: a car
+    outside the paper's circle facing outwards, whose slot runs round inside, behind it
+    (tests/test_vehicle.py). No smooth law has this case: the nearest twist is continuous,
+    and at v = 0 a car cannot turn.
+    """
+    u = np.asarray(u, dtype=float)
+    speed = np.hypot(u[:, 0], u[:, 1])
+    stands = (v == 0) & (speed > 0)
+    if not stands.any():
+        return v, kappa
+    side = np.cos(heading_rad) * u[:, 1] - np.sin(heading_rad) * u[:, 0]
+    v = np.where(stands, np.minimum(speed, max_speed_mps), v)
+    kappa = np.where(stands, np.where(side < 0, -1.0, 1.0) * max_curvature_1pm, kappa)
+    return v, kappa
+
+
 def limited_speed(v_now, v_want, h, max_speed, max_accel, max_decel) -> np.ndarray:
     """The rear axle's speed at the end of a sub-step of length h, its speed held within
     max_speed, its change within max_accel (speeding up) and max_decel (slowing down); it
