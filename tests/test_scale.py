@@ -258,3 +258,32 @@ def test_compiled_bookkeeping_equals_numpy(seed):
     assert len(got[0]) > 10
     for a, b in zip(got, ref):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_components_are_the_connected_components(compiled, monkeypatch):
+    # the controller's clusters (kernels.components, a compiled union-find, or scipy's
+    # connected_components where numba is missing) against a plain flood fill: the same
+    # partition, each label the least node of its component
+    if not compiled:
+        monkeypatch.setattr(kernels, "HAVE_NUMBA", False)
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        n = int(rng.integers(1, 60))
+        m = int(rng.integers(0, 2 * n))
+        i, j = rng.integers(0, n, m), rng.integers(0, n, m)
+        adjacent = [set() for _ in range(n)]
+        for a, b in zip(i, j):
+            adjacent[a].add(b)
+            adjacent[b].add(a)
+        expected = np.full(n, -1)
+        for start in range(n):  # in order, so the first node reached is the least
+            if expected[start] >= 0:
+                continue
+            stack = [start]
+            while stack:
+                a = stack.pop()
+                if expected[a] < 0:
+                    expected[a] = start
+                    stack.extend(adjacent[a])
+        assert np.array_equal(kernels.components(n, i, j), expected)

@@ -32,8 +32,6 @@ from dataclasses import dataclass
 from itertools import repeat
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from . import kernels
 from .avoidance import AGENT, CIRCLE, RECT, TRACKING, Avoidance
@@ -401,8 +399,7 @@ class FormationController:
             i, j, dist = self._pairs
             edge = (f * dist / 2 < H * np.maximum(speed[i], speed[j])) & (cluster[i] | cluster[j])
             if edge.any():
-                graph = coo_matrix((np.ones(int(edge.sum())), (i[edge], j[edge])), shape=(n, n))
-                label = connected_components(graph, directed=False)[1]
+                label = kernels.components(n, i[edge], j[edge])
                 cluster[i[edge]] = cluster[j[edge]] = True
             budget = cross_cluster_budget(ag.comm_range_m - r - r.max(), i, j, dist, label, f)
             budget[~cluster] = np.inf
@@ -828,6 +825,7 @@ def warm_up(params: ControlParams) -> None:
     kernels.segment_rect_dist1(-5.0, 0.0, 5.0, 0.0, 0.0, 0.0, 0.1, 3.0, 1.0)
     kernels.sweep_separation1(0.0, 0.0, 0.0, 3.0, 1.0, 5.0, 0.0, 4.0, 0.5, 0.2, 3.0, 1.0)
     kernels.vertices1(0.0, 0.0, 0.1, 3.0, 1.0, 0.5)
+    kernels.components(3, np.array([0, 1]), np.array([1, 2]))  # the clusters of _advance
 
 
 __all__ = [

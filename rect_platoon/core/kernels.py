@@ -267,7 +267,9 @@ def scatter_min(out, index, values) -> None:
         np.minimum.at(out, index, values)
         return
     index = np.asarray(index, dtype=np.int64)
-    values = np.broadcast_to(np.asarray(values, dtype=np.float64), index.shape)
+    values = np.asarray(values, dtype=np.float64)
+    if values.shape != index.shape:
+        values = np.broadcast_to(values, index.shape)
     _scatter_min(out, index, np.ascontiguousarray(values))
 
 
@@ -305,8 +307,47 @@ def pairs_in_range(xy, i, j, comm_range_m, use_numba=True):
     return i[keep], j[keep], sees_ij[keep], sees_ji[keep]
 
 
+def _components(n, i, j):
+    """Union-find over the edges (i[k], j[k]) of n nodes: each node's root."""
+    parent = np.arange(n)
+    for k in range(i.shape[0]):
+        a, b = i[k], j[k]
+        while parent[a] != a:  # path halving
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        while parent[b] != b:
+            parent[b] = parent[parent[b]]
+            b = parent[b]
+        if a != b:
+            parent[max(a, b)] = min(a, b)
+    for a in range(n):  # every node straight to its root
+        while parent[a] != parent[parent[a]]:
+            parent[a] = parent[parent[a]]
+    return parent
+
+
+def components(n: int, i, j) -> np.ndarray:
+    """Connected components of the undirected graph of n nodes and edges (i[k], j[k]): a label
+    (n,) per node, equal exactly where two nodes are connected (the labels are the least node
+    of each component). scipy's connected_components finds the same partition, but building
+    its sparse matrix costs about 100 us a call (the controller clusters every macro step)."""
+    i = np.asarray(i, dtype=np.int64)
+    j = np.asarray(j, dtype=np.int64)
+    if HAVE_NUMBA:
+        return _components(n, i, j)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n))
+    label = connected_components(graph, directed=False)[1]
+    first = np.full(n, n, dtype=np.int64)
+    np.minimum.at(first, label, np.arange(n))
+    return first[label]
+
+
 if HAVE_NUMBA:
     _jit = numba.njit(cache=True, nogil=True)
+    _components = _jit(_components)
     _pairs_in_range = _jit(_pairs_in_range)
     _scatter_min = _jit(_scatter_min)
     _accumulate = _jit(_accumulate)

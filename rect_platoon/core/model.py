@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -130,7 +131,10 @@ MODELS = ("holonomic", "bicycle")
 
 
 def _per_agent(name: str, value, n: int) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+    return _read_only(np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy())
+
+
+def _read_only(arr: np.ndarray) -> np.ndarray:
     arr.setflags(write=False)
     return arr
 
@@ -209,23 +213,25 @@ class Agents:
             flag.setflags(write=False)
             object.__setattr__(self, name, flag)
 
-    @property
+    # derived arrays, computed once (the fields are read-only arrays; the controller asks
+    # for these in every sub-step)
+    @cached_property
     def car(self) -> np.ndarray:
         """(n,) bool: which agents are car-like (the bicycle model)."""
-        return np.array([m == "bicycle" for m in self.model], dtype=bool)
+        return _read_only(np.array([m == "bicycle" for m in self.model], dtype=bool))
 
-    @property
+    @cached_property
     def max_curvature_1pm(self) -> np.ndarray:
         """tan(max_steer) / L: the tightest turn a car-like agent can drive."""
-        return np.tan(self.max_steer_rad) / self.wheelbase_m
+        return _read_only(np.tan(self.max_steer_rad) / self.wheelbase_m)
 
     @property
     def n(self) -> int:
         return self.length_m.size
 
-    @property
+    @cached_property
     def half_diagonal_m(self) -> np.ndarray:
-        return half_diagonal(self.length_m, self.width_m)
+        return _read_only(half_diagonal(self.length_m, self.width_m))
 
     def check_ranges(self, params: ControlParams) -> None:
         """R_i and nu_i must reach past the safety distances, else a collision goes unseen."""

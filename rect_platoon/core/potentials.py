@@ -24,6 +24,16 @@ def _step_coefficients(p: int) -> tuple[np.ndarray, float]:
     return coef, float(np.polynomial.polynomial.polyval(1.0, coef))
 
 
+def _horner(x, coef):
+    """numpy.polynomial.polynomial.polyval(x, coef) for an array x, the same operations in
+    the same order (so the same values, bit for bit), without its per-call overhead (about
+    20 us: smooth_step runs once per sub-step and pair set)."""
+    value = coef[-1] + x * 0
+    for c in coef[-2::-1]:
+        value = c + value * x
+    return value
+
+
 def smooth_step(x, a: float, b: float, p: int = 2):
     """h(x, a, b) of K. D. Do (Automatica 2012), used in [29] and [32].
 
@@ -35,7 +45,7 @@ def smooth_step(x, a: float, b: float, p: int = 2):
     # h(u) = 1 - h(1 - u): evaluate the polynomial on the half near 0, where it is accurate,
     # so h stays within [0, 1] and increasing up to b
     lo = np.minimum(u, 1.0 - u)
-    h_lo = np.polynomial.polynomial.polyval(lo, coef) / norm
+    h_lo = _horner(lo, coef) / norm
     return np.where(u <= 0.5, h_lo, 1.0 - h_lo)
 
 
