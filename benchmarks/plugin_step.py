@@ -216,11 +216,12 @@ sys.path.insert(0, {here!r})
 import libsumo as conn
 import plugin_step as b
 from sumo import SUMO_HOME
-edges = b.start_busy(conn, {warmup_s!r}, SUMO_HOME + "/bin/sumo")
 out = {{}}
+# the import first: start_busy imports the bridge too (for longest_route)
 w, c = time.perf_counter(), time.process_time()
 import rect_platoon.sumo_bridge
 out["import"] = (1e3 * (time.perf_counter() - w), 1e3 * (time.process_time() - c))
+edges = b.start_busy(conn, {warmup_s!r}, SUMO_HOME + "/bin/sumo")
 w, c = time.perf_counter(), time.process_time()
 platoon = b.make_platoon(conn, edges)
 out["construct"] = (1e3 * (time.perf_counter() - w), 1e3 * (time.process_time() - c))

@@ -52,3 +52,20 @@ def test_traffic_benchmark_reports_a_failed_run_and_goes_on(tmp_path, capsys):
     assert "no_such_edge" in info["failed"] and "\n" not in info["failed"]
     traffic.print_table([info])
     assert "FAILED" in capsys.readouterr().out
+
+
+def test_plugin_step_times_the_import_itself():
+    """The fresh process's import figure is the import's: it once read 0.0 ms because the
+    benchmark's own set-up had imported the bridge before the clock started."""
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "plugin_step.py"), "--smoke"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    imports = [line.split(":")[1].split("/") for line in r.stdout.splitlines() if "import:" in line]
+    assert imports, r.stdout
+    for wall, cpu in imports:
+        assert float(wall) > 10.0 and float(cpu) > 10.0  # numpy, scipy, shapely, numba: 100s of ms
