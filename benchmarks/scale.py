@@ -157,7 +157,8 @@ def sumo_cases(n: int, api: str = "libsumo", read: str = "auto"):
         for vid, (fx, fy, ang) in zip(ids, front):
             conn.vehicle.getPosition(vid)
             conn.vehicle.getAngle(vid)
-            conn.vehicle.moveToXY(vid, "", -1, fx + shift[0], fy, angle=ang, keepRoute=2)
+            # positional arguments: libsumo's keyword arguments cost about 1 us a call more
+            conn.vehicle.moveToXY(vid, "", -1, fx + shift[0], fy, ang, 2)
         conn.simulationStep()
 
     points = tuple(map(tuple, q0))

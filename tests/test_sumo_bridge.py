@@ -93,6 +93,29 @@ def test_pose_round_trip_through_sumo(api):
         close(conn)
 
 
+@pytest.mark.parametrize("api", ["libsumo", "traci"])
+def test_write_poses_moves_the_rest_when_one_has_gone(api):
+    # write_poses moves every vehicle in one pass; when one SUMO no longer has raises, it
+    # goes one at a time: the gone one is returned, every other one is placed all the same
+    conn = importlib.import_module(api)
+    _start(conn, "gone" if api == "traci" else None)
+    try:
+        ids = ["a0", "a1", "a2"]
+        length, _ = read_sizes(conn, ids)
+        conn.vehicle.remove("a1")
+        conn.simulationStep()
+        q = np.array([[-30.0, 80.0, 2.5], [0.0, 0.0, 0.0], [60.0, -12.0, -1.9]])
+        failed = write_poses(conn, ids, q, length, errors=(conn.TraCIException,))
+        assert failed == ["a1"]
+        conn.simulationStep()
+        back = read_poses(conn, ["a0", "a2"])
+        assert np.allclose(back[:, :2], q[[0, 2], :2], atol=1e-6)
+        with pytest.raises(conn.TraCIException):  # without errors to catch, it raises
+            write_poses(conn, ids, q, length)
+    finally:
+        close(conn)
+
+
 SUMO_APIS = {"libsumo", "traci"}
 
 
