@@ -425,3 +425,21 @@ def test_a_car_whose_moving_slot_stays_behind_it_turns_about(turn_about, monkeyp
         assert err < 0.5
     else:
         assert moved == 0.0 and err > 5.0  # what the rule is for: without it, it stands
+
+
+@pytest.mark.parametrize("ahead_m", [6.0, 10.0])
+def test_a_car_ahead_of_a_slot_that_comes_along_waits_for_it(ahead_m):
+    # the other side of the turn about: a car ahead of its slot, which comes along behind it
+    # on the same line, stands and waits (turned about, it drove a loop: 7.9 m off the line)
+    f = Formation("line", 1, speed_mps=3.0, first_offset_m=-1.0, spacing_m=1.0)
+    c = FormationController(ControlParams(), Agents([4.5], [1.8], model="bicycle"), f)
+    q, _ = f.reference(0.0)
+    q[0, 0] += ahead_m
+    t, off = 0.0, 0.0
+    while t < 10.0:
+        q, _, _ = c.step(t, q, 0.05, Obstacles())
+        t += 0.05
+        qf, _ = f.reference(t)
+        off = max(off, abs(q[0, 1] - qf[0, 1]), abs(q[0, 2]))
+    assert off < 1e-6
+    assert np.hypot(*(q[0, :2] - qf[0, :2])) < 0.05

@@ -601,13 +601,15 @@ class FormationController:
         reverse = ag.reverse[car] & ~(moving & ~pushed)
         v, kappa = nearest_twist(u, q[car, 2], wheelbase, km, p.car_heading_weight_m, reverse)
         # Choice: a car that follows its moving slot forwards only and stands though its
-        # command does not (the slot is behind it) turns about (vehicle.turn_about); not on
-        # a road, where it waits for its slot to come
+        # command does not (the slot is behind it) turns about (vehicle.turn_about) unless
+        # the slot comes towards it; not on a road, where it waits for its slot to come
         about = moving & ~pushed & ~keep
         if about.any():
+            behind = q[car][about, :2] - cmd.q_ref[car][about, :2]
+            away = np.sum(behind * cmd.q_ref_dot[car][about, :2], axis=1) <= 0
             v[about], kappa[about] = turn_about(
                 u[about], q[car][about, 2], v[about], kappa[about], km[about],
-                ag.max_speed_mps[car][about],
+                ag.max_speed_mps[car][about], away,
             )  # fmt: skip
         if cmd.repulse_agents is not None:
             self._clear_arc_twist(q, cmd, car, u, v, kappa, reverse, obstacles)

@@ -136,20 +136,23 @@ def nearest_twist(u, heading_rad, wheelbase_m, max_curvature_1pm, heading_weight
     return cand_v[rows, best], cand_k[rows, best]
 
 
-def turn_about(u, heading_rad, v, kappa, max_curvature_1pm, max_speed_mps):
+def turn_about(u, heading_rad, v, kappa, max_curvature_1pm, max_speed_mps, away):
     """A car that may not reverse and whose nearest twist stands still though its command
-    does not (what it follows is behind it) turns about: full lock towards the side the
-    command points to, at the command's speed (within max_speed_mps). Returns (v, kappa),
-    unchanged where the car moves or its command is zero.
+    does not (what it follows is behind it) turns about, unless what it follows comes
+    towards it: full lock towards the side the command points to, at the command's speed
+    (within max_speed_mps). ``away`` (n,) bool: what it follows is not coming towards it
+    (its velocity has no component towards the car). Returns (v, kappa), unchanged where the
+    car moves, its command is zero or it waits.
 
     Choice. Standing, such a car waits for ever when what it follows stays behind it: a car
     outside the paper's circle facing outwards, whose slot runs round inside, behind it
     (tests/test_vehicle.py). No smooth law has this case: the nearest twist is continuous,
-    and at v = 0 a car cannot turn.
+    and at v = 0 a car cannot turn. A car ahead of a slot that comes along behind it waits
+    for it instead (turned about, it drove a loop).
     """
     u = np.asarray(u, dtype=float)
     speed = np.hypot(u[:, 0], u[:, 1])
-    stands = (v == 0) & (speed > 0)
+    stands = (v == 0) & (speed > 0) & np.asarray(away, dtype=bool)
     if not stands.any():
         return v, kappa
     side = np.cos(heading_rad) * u[:, 1] - np.sin(heading_rad) * u[:, 0]
