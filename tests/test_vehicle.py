@@ -411,7 +411,7 @@ def test_a_car_whose_moving_slot_stays_behind_it_turns_about(turn_about, monkeyp
     agents = Agents([3.0], [1.0], model="bicycle", reverse=False)
     c = FormationController(ControlParams(), agents, f)
     if not turn_about:
-        monkeypatch.setattr(controller_module, "turn_about", lambda u, h, v, k, *_: (v, k))
+        monkeypatch.setattr(controller_module, "turn_about", lambda u, q, r, rd, v, k, *_: (v, k))
     a = 0.55
     q = np.array([[24.6 * np.cos(a), 24.6 * np.sin(a), a]])
     t, moved = 0.0, 0.0

@@ -605,11 +605,10 @@ class FormationController:
         # the slot comes towards it; not on a road, where it waits for its slot to come
         about = moving & ~pushed & ~keep
         if about.any():
-            behind = q[car][about, :2] - cmd.q_ref[car][about, :2]
-            away = np.sum(behind * cmd.q_ref_dot[car][about, :2], axis=1) <= 0
+            c = np.flatnonzero(car)[about]
             v[about], kappa[about] = turn_about(
-                u[about], q[car][about, 2], v[about], kappa[about], km[about],
-                ag.max_speed_mps[car][about], away,
+                u[about], q[c], cmd.q_ref[c], cmd.q_ref_dot[c], v[about], kappa[about],
+                km[about], ag.max_speed_mps[c],
             )  # fmt: skip
         if cmd.repulse_agents is not None:
             self._clear_arc_twist(q, cmd, car, u, v, kappa, reverse, obstacles)

@@ -136,13 +136,13 @@ def nearest_twist(u, heading_rad, wheelbase_m, max_curvature_1pm, heading_weight
     return cand_v[rows, best], cand_k[rows, best]
 
 
-def turn_about(u, heading_rad, v, kappa, max_curvature_1pm, max_speed_mps, away):
-    """A car that may not reverse and whose nearest twist stands still though its command
-    does not (what it follows is behind it) turns about, unless what it follows comes
-    towards it: full lock towards the side the command points to, at the command's speed
-    (within max_speed_mps). ``away`` (n,) bool: what it follows is not coming towards it
-    (its velocity has no component towards the car). Returns (v, kappa), unchanged where the
-    car moves, its command is zero or it waits.
+def turn_about(u, q, q_ref, q_ref_dot, v, kappa, max_curvature_1pm, max_speed_mps):
+    """A car that may not reverse and whose nearest twist (v, kappa) stands still though its
+    command u does not (what it follows, at q_ref moving at q_ref_dot, is behind it) turns
+    about, unless what it follows comes towards it (its velocity has a component towards the
+    car at q): full lock towards the side the command points to, at the command's speed
+    (within max_speed_mps). Returns (v, kappa), unchanged where the car moves, its command
+    is zero or it waits.
 
     Choice. Standing, such a car waits for ever when what it follows stays behind it: a car
     outside the paper's circle facing outwards, whose slot runs round inside, behind it
@@ -152,10 +152,12 @@ def turn_about(u, heading_rad, v, kappa, max_curvature_1pm, max_speed_mps, away)
     """
     u = np.asarray(u, dtype=float)
     speed = np.hypot(u[:, 0], u[:, 1])
-    stands = (v == 0) & (speed > 0) & np.asarray(away, dtype=bool)
+    away = np.sum((q[:, :2] - q_ref[:, :2]) * q_ref_dot[:, :2], axis=1) <= 0
+    stands = (v == 0) & (speed > 0) & away
     if not stands.any():
         return v, kappa
-    side = np.cos(heading_rad) * u[:, 1] - np.sin(heading_rad) * u[:, 0]
+    heading = q[:, 2]
+    side = np.cos(heading) * u[:, 1] - np.sin(heading) * u[:, 0]
     v = np.where(stands, np.minimum(speed, max_speed_mps), v)
     kappa = np.where(stands, np.where(side < 0, -1.0, 1.0) * max_curvature_1pm, kappa)
     return v, kappa

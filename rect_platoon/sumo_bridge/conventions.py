@@ -74,7 +74,9 @@ def write_poses(conn, vehicle_ids, q, lengths, errors=None) -> list[str]:
     fx, fy, ang = centre_to_front(q[:, 0], q[:, 1], q[:, 2], np.asarray(lengths, dtype=float))
     move = conn.vehicle.moveToXY
     xs, ys, angles = fx.tolist(), fy.tolist(), ang.tolist()
-    try:  # every vehicle at C speed: the usual case (measured: 0.4 ms a step at N = 1000)
+    # the usual case, every vehicle in one map with positional arguments (libsumo's keyword
+    # arguments cost about 1 us a call: the bridge at N = 1000 went from about 7 to 5 ms)
+    try:
         deque(map(move, vehicle_ids, repeat(""), repeat(-1), xs, ys, angles, repeat(2)), 0)
         return []
     except errors or ():
