@@ -443,3 +443,47 @@ def test_a_car_ahead_of_a_slot_that_comes_along_waits_for_it(ahead_m):
         off = max(off, abs(q[0, 1] - qf[0, 1]), abs(q[0, 2]))
     assert off < 1e-6
     assert np.hypot(*(q[0, :2] - qf[0, :2])) < 0.05
+
+
+def test_queued_is_a_car_straight_behind_a_neighbour_whose_slot_moves():
+    from rect_platoon.core.avoidance import AGENT, Avoidance
+
+    av = Avoidance(3, ControlParams(), [4.5] * 3, [1.8] * 3, car=[True, False, True])
+    ahead = (0.0, 0.0, 0.0, 4.5, 1.8)  # agent 2's rectangle (x, y, heading, L, W)
+    qf = np.zeros((3, 3))
+    av.goal = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]])  # agent 2's slot moves on
+
+    def queued(i, x, y, heading):
+        q = np.zeros((3, 3))
+        q[i] = (x, y, heading)
+        return av._queued(i, (AGENT, 2), ahead, q, qf)
+
+    assert queued(0, -5.1, 0.0, 0.0)  # 0.6 m behind it
+    assert not queued(0, -1.0, 2.1, 0.0)  # 0.3 m to its left
+    assert not queued(0, -5.1, 0.0, np.pi)  # behind it, facing away
+    assert not queued(1, -5.1, 0.0, 0.0)  # a holonomic agent makes room as before
+    av.goal[2] = qf[2, :2]  # a standing slot: the car ahead stays there
+    assert not queued(0, -5.1, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("queue_rule", [True, False])
+def test_cars_queued_behind_a_stopped_car_wait_and_the_circle_forms(
+    queue_rule, monkeypatch, tmp_path
+):
+    # seed 8 of the bicycle circle (0.05 s): a car stood (making room beside the car ahead,
+    # whose slot had run on), the car behind it stopped behind it and made room in turn, and
+    # the jam went round the circle for good (7.8 m off after 30 s). Queued cars wait instead.
+    from rect_platoon.core import avoidance
+
+    if not queue_rule:
+        monkeypatch.setattr(avoidance.Avoidance, "_queued", lambda *_: False)
+    raw = tomllib.loads((SCENARIOS / "paper_circle.toml").read_text())
+    raw["agents"]["model"] = "bicycle"
+    sc = build(raw, "paper_circle-bicycle").with_overrides(seed=8, step_s=0.05, duration_s=20.0)
+    summary = run(sc, tmp_path).summary
+    aa, _ = min_gaps(tmp_path)
+    assert aa > 0
+    if queue_rule:
+        assert summary["formation_time_s"] is not None
+    else:
+        assert summary["formation_time_s"] is None and summary["final_max_position_error_m"] > 5.0

@@ -330,7 +330,7 @@ class Avoidance:
                     continue
                 if near:
                     self._engage(i, key, shape, t, q, formation_heading)
-            elif key[0] == AGENT and stuck[i]:
+            elif key[0] == AGENT and stuck[i] and not self._queued(i, key, shape, q, qf):
                 # stuck beside a neighbour that is not in the way: the two are turning into
                 # each other. Move to where the agent fits turned, then carry on.
                 self._make_room(i, key, t, q, qf, agents, obstacles, formation_heading)
@@ -647,6 +647,23 @@ class Avoidance:
             if other is not None and other.stage == 1:
                 ahead += np.hypot(*(other.point(other.entry) - mine)) < 2 * self.length[i]
         self.target[i] = lane.point(lane.entry + ahead * LANE_QUEUE_LENGTHS * self.length[i])
+
+    def _queued(self, i, key, shape, q, qf) -> bool:
+        """Choice (cars): is car i queued behind neighbour ``key``: does the neighbour stand
+        straight ahead of it (its rectangle, driven mu_m straight on, would touch it), and
+        does the neighbour's slot move (so that it drives on; one parked in a standing slot
+        does not)? A queued car waits; it does not make room beside the car ahead. (It did:
+        it stood while its slot drove on, the car behind came up and made room in turn, and
+        the jam went round the paper's circle for good.)"""
+        if not self.car[i]:
+            return False
+        j = key[1]
+        if not np.any(self.goal[j] != qf[j, :2]):  # the goal is looked ahead along the slot's
+            return False  # motion: a standing slot's goal is the slot
+        x, y, phi = map(float, q[i])
+        ahead = self.params.mu_m
+        dx, dy = ahead * np.cos(phi), ahead * np.sin(phi)
+        return self._geo.sweep(x, y, phi, self.length[i], self.width[i], dx, dy, *shape) <= 0.0
 
     def _make_room(self, i, key, t, q, qf, agents, obstacles, formation_heading):
         """Choice: the escape point of a turning conflict (the paper has none).
