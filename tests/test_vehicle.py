@@ -487,3 +487,29 @@ def test_cars_queued_behind_a_stopped_car_wait_and_the_circle_forms(
         assert summary["formation_time_s"] is not None
     else:
         assert summary["formation_time_s"] is None and summary["final_max_position_error_m"] > 5.0
+
+
+@pytest.mark.parametrize("backing_up", [True, False])
+def test_a_car_backing_up_round_a_neighbour_backs_up_to_the_end(backing_up):
+    # a car stalled behind a neighbour it goes round backs up a car length first (a
+    # three-point turn). Half a metre back, the neighbour no longer stands in its straight
+    # way to its goal; had that ended the engagement, it would drive up behind the neighbour
+    # again and stall there, round and round (the line, seed 15 at 0.05 s: 40 s so, with the
+    # neighbour yielding to it against an obstacle). It backs up to the end first.
+    from rect_platoon.core.avoidance import AGENT, Avoidance, Engagement
+
+    av = Avoidance(2, ControlParams(), [3.0, 3.0], [1.0, 1.0], car=[True, True])
+    agents = Agents([3.0, 3.0], [1.0, 1.0], model="bicycle")
+    q = np.array([[-3.8, -1.2, 0.0], [0.0, 0.0, 0.0]])  # car 0 backed off behind car 1
+    qf = np.array([[20.0, -2.0, 0.0], [24.0, 0.0, 0.0]])  # their slots, far ahead
+    e = Engagement(AGENT, 1, 0.0, sigma=1, waypoint=1)
+    if backing_up:
+        e.backup, e.backed_up = np.array([-6.3, -1.2]), True
+    av.engaged[0][(AGENT, 1)] = e
+    av._target_key[0] = (AGENT, 1)
+    close = [(0, 1), (1, 0)]
+    av.update(0.05, q, qf, qf[:, :2], agents, Obstacles(), close, [], qf[:, 2])
+    if backing_up:
+        assert (AGENT, 1) in av.engaged[0] and np.allclose(av.target[0], [-6.3, -1.2])
+    else:  # not in the way: released at once (what a backing car was too)
+        assert not av.engaged[0]

@@ -344,6 +344,7 @@ class Avoidance:
                 if shape is None or (
                     eng[key].room is None
                     and eng[key].lane is None  # a lane ends in _follow_lane
+                    and eng[key].backup is None  # a car backing up backs up (below)
                     and not self._blocks(i, key, shape, q, for_engaging=False)
                 ):
                     del eng[key]
