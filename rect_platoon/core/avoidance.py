@@ -18,7 +18,10 @@ docs/model.md):
   where it fits turned to its heading reference (a one-point escape, "make room"). A
   neighbour sitting on i's goal is never gone round: it has to move; unless i sits on the
   neighbour's goal too (a swapped pair side by side: neither would ever move).
-  ``agent_engagement = "distance"`` restores the paper's rule.
+  ``agent_engagement = "distance"`` restores the paper's rule. Cars (docs/cars.md): a car
+  queued straight behind a neighbour whose slot moves does not make room; it waits for it
+  to drive on (:meth:`Avoidance._queued`). A car stalled on its way round something backs
+  up a car length first, and the engagement lasts until that backup ends.
 * Yielding (lines 14-17, 35). An agent stands still (rho = 0) while a higher-priority agent
   (smaller index) goes round it; with ``yield_rule = "paper"`` not while it is engaged with
   two or more agents.
