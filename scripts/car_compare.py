@@ -29,11 +29,13 @@ from rect_platoon.analysis.measures import car_motion  # noqa: E402
 from rect_platoon.kinematic import run  # noqa: E402
 from rect_platoon.scenario import build  # noqa: E402
 
+# run lengths: long enough for every bicycle run to form (stop 17; stop 16 and before used
+# 30, 20, 20 and 50 s, which cut many of them short)
 DURATION_S = {
-    "paper_lattice": 30.0,
-    "paper_circle": 20.0,
+    "paper_lattice": 45.0,
+    "paper_circle": 60.0,
     "paper_multicircle": 20.0,
-    "paper_line_obstacles": 50.0,
+    "paper_line_obstacles": 90.0,
 }
 
 
