@@ -19,6 +19,7 @@ from rect_platoon.core.formations import Formation
 from rect_platoon.core.model import Agents, ControlParams, Obstacles
 from rect_platoon.core.vehicle import (
     arc_motion,
+    free_way_m,
     limited_speed,
     nearest_twist,
     park,
@@ -191,12 +192,73 @@ def test_a_car_parks_into_a_standing_slot_from_anywhere_near():
         assert abs(np.angle(np.exp(1j * q[0, 2]))) < 0.05
 
 
-def test_park_switches_to_backing_only_when_not_lined_up():
-    q_slot = np.zeros((2, 3))
-    q = np.array([[0.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # in the slot; beside it
-    v, kappa, state = park(q, q_slot, np.array([2.7, 2.7]), np.array([0.26, 0.26]), [0, 0], 1.0)
-    assert v[0] == 0.0 and state[0] == 1
-    assert v[1] < 0 and state[1] == 2
+def _park_alone(q0, length=3.0, width=1.0, step=0.05, limit_s=30.0):
+    """A lone car parking into a slot at the origin: (seconds to lined up within park's
+    tolerances and within 5 cm of it, metres its rear axle drove, changes of direction)."""
+    f = Formation("points", 1, points=((0.0, 0.0, 0.0),))
+    agents = Agents([length], [width], model="bicycle")
+    c = FormationController(ControlParams(), agents, f)
+    q, t, driven, turns, last = np.array([q0], dtype=float), 0.0, 0.0, 0, 0.0
+    while t < limit_s:
+        rear = rear_axle(q, agents.wheelbase_m)
+        q, _, _ = c.step(t, q, step, Obstacles())
+        t += step
+        moved = rear_axle(q, agents.wheelbase_m) - rear
+        along = moved[0, 0] * np.cos(q[0, 2]) + moved[0, 1] * np.sin(q[0, 2])
+        driven += float(np.hypot(*moved[0]))
+        if abs(along) > 1e-6:
+            turns += int(last * along < 0)
+            last = along
+        err = np.hypot(
+            *(
+                rear_axle(q, agents.wheelbase_m)[0]
+                - rear_axle(np.zeros((1, 3)), agents.wheelbase_m)[0]
+            )
+        )
+        if err < 0.05 and abs(np.angle(np.exp(1j * q[0, 2]))) < 0.02:
+            return t, driven, turns
+    return np.inf, driven, turns
+
+
+@pytest.mark.parametrize(
+    "q0", [(0.0, 0.0, 0.64), (0.0, 0.0, -0.3), (0.0, 0.3, 0.0), (-1.0, 0.2, 0.1)]
+)
+def test_a_car_at_its_slot_but_off_parks_with_a_short_manoeuvre(q0):
+    # 3 x 1 m, as in the lattice (its agent 0 starts on its slot 0.64 rad off): the planned
+    # way in drives 1.3-2.5 m with one change of direction and takes 2-3 s. Stop 17's
+    # back-up-and-drive-in-again drove 9.4-17.2 m with up to three, and took 4.7-8.3 s.
+    t, driven, turns = _park_alone(q0)
+    assert t < 4.0
+    assert driven < 3.0
+    assert turns <= 2
+
+
+def test_a_parking_car_does_not_back_into_a_neighbour():
+    # a car 3 m past its slot, lined up with it: the shortest way is straight back; with a
+    # neighbour standing 1 m behind it, it sets off forwards instead (round, and in)
+    wheelbase, km = np.array([2.7]), np.array([np.tan(np.radians(35)) / 2.7])
+    q = np.array([[3.0, 0.4, 0.3]])
+    slot = np.zeros((1, 3))
+    v_free, _, _ = park(q, slot, wheelbase, km, [0], 1.0)
+    assert v_free[0] < 0
+    behind = np.array([[3.0 - 4.5 - 1.0, 0.4, 0.3, 4.5, 1.8]])
+    behind[0, :2] = q[0, :2] - (4.5 + 1.0) * np.array([np.cos(0.3), np.sin(0.3)])
+    free = free_way_m(q, [4.5], [1.8], behind)
+    assert free[0, 0] == np.inf and free[0, 1] == pytest.approx(1.0)
+    v_blocked, _, _ = park(q, slot, wheelbase, km, [0], 1.0, free_m=free)
+    assert v_blocked[0] > 0
+
+
+def test_free_way_is_the_distance_to_what_is_ahead_and_behind():
+    q = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, np.pi]])
+    others = np.array([[10.0, 0.5, 0.0, 4.0, 2.0], [-6.0, 0.0, np.pi / 2, 4.0, 2.0],
+                       [0.0, 3.0, 0.0, 4.0, 2.0]])  # fmt: skip
+    free = free_way_m(q, [4.0, 4.0], [2.0, 2.0], others)
+    # ahead: the rear of the car at x = 10 (8) less the front at 2; behind: the side of the
+    # one across at x = -6 (-5) less the rear at -2; the one beside is out of the band
+    assert free[0] == pytest.approx([6.0, 3.0])
+    assert free[1] == pytest.approx([3.0, 6.0])  # turned about: the same two, swapped
+    assert np.all(free_way_m(q[:1], [4.0], [2.0], others[2:]) == np.inf)
 
 
 def test_car_limits_hold_over_every_step_and_it_converges():

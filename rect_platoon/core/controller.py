@@ -47,7 +47,15 @@ from .kernels import (
 from .model import Agents, ControlParams, Obstacles
 from .neighbours import neighbour_pairs, obstacle_candidates
 from .potentials import repulsion, wrap_angle
-from .vehicle import arc_motion, limited_speed, nearest_twist, park, swept_bound_m, turn_about
+from .vehicle import (
+    arc_motion,
+    free_way_m,
+    limited_speed,
+    nearest_twist,
+    park,
+    swept_bound_m,
+    turn_about,
+)
 
 VERLET_SKIN_M = 2.0  # margin of the neighbour list: searched again after 1 m of motion
 # a car's way ahead (FormationController._clear_arc_twist): sampled every CLEAR_STEP_M along
@@ -556,6 +564,19 @@ class FormationController:
         standing = ((cmd.tracking[car] & ~moving) | on_lane) & ag.reverse[car]
         state = np.zeros(int(car.sum()), dtype=int)
         if standing.any():
+            # the free way ahead and behind each parking car, past the other agents and the
+            # obstacles (circles as their squares): its plan does not back into a neighbour
+            idx = np.flatnonzero(car)[standing]
+            circ = obstacles.circles
+            others = np.vstack(
+                [
+                    np.column_stack([q, ag.length_m, ag.width_m]),
+                    obstacles.rects,
+                    np.column_stack([circ[:, :2], np.zeros(len(circ)), 2 * circ[:, 2:3],
+                                     2 * circ[:, 2:3]]),
+                ]
+            )  # fmt: skip
+            free = free_way_m(q[idx], ag.length_m[idx], ag.width_m[idx], others, skip=idx)
             v_p, k_p, state[standing] = park(
                 q[car][standing],
                 cmd.q_ref[car][standing],
@@ -563,6 +584,9 @@ class FormationController:
                 km[standing],
                 self._parking[car][standing],
                 p.c1 * p.k1,
+                ag.max_decel_mps2[car][standing],
+                free,
+                p.max_substep_s,
             )
             near = state[standing] > 0
             standing[standing] = near

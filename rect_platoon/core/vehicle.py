@@ -50,6 +50,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .geometry import vertices
+from .reeds_shepp import curvature_ahead, first_run, shortest
+
 
 def rear_axle(q: np.ndarray, wheelbase_m) -> np.ndarray:
     """(n, 2) rear-axle positions of centre poses q (n, 3)."""
@@ -180,48 +183,119 @@ PARK_LATERAL_TOL_M = 0.05  # a parked car is done within this of its slot's line
 PARK_HEADING_TOL_RAD = 0.02  # ... and this of its heading
 PARK_REACH = 3.0  # parking starts within this many least turning radii of the slot
 PARK_CREEP_MPS = 0.5  # the least speed of a parking car more than 10 cm from where it goes
+PARK_LEAST_MPS = 0.05  # ... and its least speed before a change of direction
+PARK_CUSP_COST = 0.5  # a change of direction costs as much as this many radii driven
+PARK_PLAN_REACH = 3.0  # the last this many radii are planned
+PARK_BLOCKED_RADII = 1.0  # a plan does not drive into a neighbour this close ahead or behind
 
 
-def park(q, q_slot, wheelbase_m, max_curvature_1pm, state, gain_1ps):
-    """Park car-like agents into standing slots: the rear axle follows the slot's line.
+FREE_WAY_BAND_M = 0.2  # the free way ahead and behind is this much wider than the car, each side
+
+
+def free_way_m(q, length_m, width_m, others, skip=None) -> np.ndarray:
+    """How far each car (n, its centre pose q, its length and width) can drive straight ahead
+    and straight back before its front or its rear meets one of ``others`` (m, 5: x, y,
+    heading, length, width): (n, 2) metres, inf where nothing is in the way. ``skip`` (n,)
+    names each car's own row of ``others`` (or -1). Measured on 16 points round each other
+    rectangle (its corners and three points on each side between them), within a band
+    FREE_WAY_BAND_M wider than the car on either side: a planning aid, not a guarantee (the
+    guard keeps the cars apart)."""
+    q = np.asarray(q, dtype=float)
+    others = np.asarray(others, dtype=float).reshape(-1, 5)
+    n = len(q)
+    if not len(others):
+        return np.full((n, 2), np.inf)
+    corners = vertices(*others.T)  # (m, 4, 2)
+    nxt = np.roll(corners, -1, axis=1)
+    w = np.array([0.0, 0.25, 0.5, 0.75])[None, None, :, None]
+    pts = (corners[:, :, None, :] * (1 - w) + nxt[:, :, None, :] * w).reshape(len(others), 16, 2)
+    c, s = np.cos(q[:, 2])[:, None, None], np.sin(q[:, 2])[:, None, None]
+    dx = pts[None, :, :, 0] - q[:, None, None, 0]
+    dy = pts[None, :, :, 1] - q[:, None, None, 1]
+    along, across = c * dx + s * dy, -s * dx + c * dy  # (n, m, 16)
+    half_l = 0.5 * np.asarray(length_m, dtype=float)[:, None, None]
+    band = np.abs(across) < 0.5 * np.asarray(width_m, dtype=float)[:, None, None] + FREE_WAY_BAND_M
+    if skip is not None:
+        band &= np.arange(len(others))[None, :, None] != np.asarray(skip)[:, None, None]
+    ahead = np.where(band & (along > -half_l), along - half_l, np.inf)
+    behind = np.where(band & (along < half_l), -along - half_l, np.inf)
+    free = np.column_stack([ahead.min(axis=(1, 2)), behind.min(axis=(1, 2))])
+    return np.maximum(free, 0.0)
+
+
+def park(
+    q,
+    q_slot,
+    wheelbase_m,
+    max_curvature_1pm,
+    state,
+    gain_1ps,
+    max_decel_mps2=np.inf,
+    free_m=None,
+    look_s=0.05,
+):
+    """Park car-like agents into standing slots: the rear axle follows the slot's line in,
+    and the last metres are the shortest way a car can drive.
 
     A standing reference cannot be reached by any smooth time-invariant law (Brockett), so
     this one switches (Choice). With the slot's rear axle r_d, its heading phi_d and the
     car's rear axle r, let xi and eta be r - r_d along and across the slot's line,
     psi = phi - phi_d, R = 1 / kappa_max the least turning radius and sigma the direction of
-    motion. The car drives along the line towards the slot, v = -gain xi (at least
-    PARK_CREEP_MPS until 10 cm from where it goes), steering with the
-    vector-field path-following law kappa = -sigma (2 / R) (psi - psi_d),
-    psi_d = -sigma atan(eta / R): it heads for the line at up to 90 degrees when far from it
-    and, linearised per metre driven, eta'' + (2/R) eta' + (2/R^2) eta = 0 forwards and
-    backwards alike (damping 1/sqrt(2)). When it has come to its slot (xi > -0.05 R) with
-    eta or psi still beyond the tolerances, it backs up along the line to xi = -2 (R + |eta|)
-    and drives in again. Lined up (within the tolerances) it drives along the line to the
-    slot, backwards if it has overshot.
+    motion.
+
+    - Driving in: the car drives along the line towards the slot, v = -gain xi (at least
+      PARK_CREEP_MPS until 10 cm from where it goes), steering with the vector-field
+      path-following law kappa = -sigma (2 / R) (psi - psi_d), psi_d = -sigma atan(eta / R):
+      it heads for the line at up to 90 degrees when far from it and, linearised per metre
+      driven, eta'' + (2/R) eta' + (2/R^2) eta = 0 forwards and backwards alike (damping
+      1/sqrt(2)). Lined up (|eta| < PARK_LATERAL_TOL_M, |psi| < PARK_HEADING_TOL_RAD) it
+      drives along the line to the slot, backwards if it has overshot.
+    - The last metres: within PARK_PLAN_REACH R of the slot (1.5 times that once there),
+      or come to it (xi > -0.05 R), and not lined up, the car drives the first piece of the
+      shortest Reeds-Shepp path from its rear axle's pose to the slot's
+      (core/reeds_shepp.py: arcs of radius R and straights, forwards and backwards), where a
+      change of direction costs PARK_CUSP_COST R (a gear change stands 0.5 s) and so does
+      setting off against the way the car moves. The path is planned again at every call (a
+      receding horizon: the rest of such a path is the best path from where the car has got
+      to, so the plan holds as it is driven, and it follows a car that was pushed aside). Its
+      speed is v = gain d + PARK_CREEP_MPS min(|d| / 0.1, 1) sign d + PARK_LEAST_MPS sign d,
+      d the signed distance left before the path's next change of direction: it gets there
+      in finite time and passes it by at most PARK_LEAST_MPS h, which the next plan drives
+      back. (Before stop 18 a car not lined up at its slot backed up 2 (R + |eta|), about
+      5 m, and drove in again: a car on its slot 0.6 rad off took 12 s. The plan from
+      anywhere near, tried first, drove cars that had overshot their slots straight back
+      into the cars behind them.)
 
     An agent starts parking within PARK_REACH * R of its slot and goes on until it is twice
     as far; farther agents drive to the slot with the general law. state: (n,) int, 0 not
-    parking, 1 driving in, 2 backing up (the caller keeps it between calls). Returns the rear
-    axle's wanted speed (n,), its curvature (n,) and the new state (0 where the general law
-    drives).
+    parking, 1 driving in, 2 planning forwards, 3 planning backwards (the caller keeps it
+    between calls). Returns the rear axle's wanted speed (n,), its curvature (n,) and the new
+    state (0 where the general law drives).
     """
     lev = 0.5 * np.asarray(wheelbase_m, dtype=float)
     km = np.asarray(max_curvature_1pm, dtype=float)
     radius = 1.0 / km
     e = np.column_stack([np.cos(q[:, 2]), np.sin(q[:, 2])])
     ed = np.column_stack([np.cos(q_slot[:, 2]), np.sin(q_slot[:, 2])])
-    d = (q[:, :2] - lev[:, None] * e) - (q_slot[:, :2] - lev[:, None] * ed)
+    rear = q[:, :2] - lev[:, None] * e
+    rear_d = q_slot[:, :2] - lev[:, None] * ed
+    d = rear - rear_d
     xi = d[:, 0] * ed[:, 0] + d[:, 1] * ed[:, 1]
     eta = -d[:, 0] * ed[:, 1] + d[:, 1] * ed[:, 0]
     psi = np.angle(np.exp(1j * (q[:, 2] - q_slot[:, 2])))
     state = np.asarray(state, dtype=int)
-    reach = np.hypot(xi, eta) / (PARK_REACH * radius)
+    dist = np.hypot(xi, eta)
+    reach = dist / (PARK_REACH * radius)
     near = np.where(state > 0, reach < 2.0, reach < 1.0)  # hysteresis: no chatter at the edge
     done = (np.abs(eta) < PARK_LATERAL_TOL_M) & (np.abs(psi) < PARK_HEADING_TOL_RAD)
+    planning = state >= 3
+    close = dist < np.where(planning, 1.5, 1.0) * PARK_PLAN_REACH * radius
+    plan = near & ~done & close
     back_to = -2.0 * (radius + np.abs(eta))
     backing = (state == 2) & near
     backing &= ~(done | (xi < 0.95 * back_to))
     backing |= near & ~done & (xi > -0.05 * radius)
+    backing &= ~plan
 
     # backing up to -2 (R + |eta|); or, lined up, along the line to the slot either way;
     # else forwards
@@ -237,4 +311,28 @@ def park(q, q_slot, wheelbase_m, max_curvature_1pm, state, gain_1ps):
     sigma = np.where(v < 0, -1.0, 1.0)
     psi_d = -sigma * np.arctan(eta / radius)
     kappa = np.clip(-sigma * (2.0 / radius) * np.angle(np.exp(1j * (psi - psi_d))), -km, km)
-    return v, kappa, np.where(near, np.where(backing, 2, 1), 0)
+    if plan.any():
+        if free_m is not None:
+            # a way counts as blocked where a neighbour is within a turning radius on it
+            free = np.asarray(free_m, dtype=float)
+            blocked = np.where(free < PARK_BLOCKED_RADII * radius[:, None], free, np.inf)
+        start = np.column_stack([rear[plan], q[plan, 2]])
+        goal = np.column_stack([rear_d[plan], q_slot[plan, 2]])
+        was = state[plan]
+        way = np.where((was == 2) | (was == 4), -1.0, np.where(was > 0, 1.0, 0.0))
+        lengths, curvatures = shortest(
+            start, goal, radius[plan], PARK_CUSP_COST * radius[plan], way,
+            None if free_m is None else blocked[plan],
+        )  # fmt: skip
+        kappa[plan], run = first_run(lengths, curvatures)
+        speed = (
+            gain_1ps * np.abs(run)
+            + PARK_CREEP_MPS * np.minimum(np.abs(run) / 0.1, 1.0)
+            + PARK_LEAST_MPS
+        )
+        stop = np.sqrt(2.0 * np.broadcast_to(max_decel_mps2, state.shape)[plan] * np.abs(run))
+        v[plan] = np.sign(run) * np.minimum(speed, np.maximum(stop, PARK_LEAST_MPS))
+        # the curvature over the way the next sub-step drives (at most look_s long)
+        kappa[plan] = curvature_ahead(lengths, curvatures, np.abs(v[plan]) * look_s + 1e-3)
+    new = np.where(plan, np.where(v < 0, 4, 3), np.where(backing, 2, 1))
+    return v, kappa, np.where(near, new, 0)
