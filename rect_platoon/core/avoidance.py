@@ -608,7 +608,7 @@ class Avoidance:
     def _follow_lane(self, i, key, e, shape, t, q, agents, obstacles, formation_heading):
         """A car on its lane (:meth:`_engage_lane`). Stage 1: its reference is the entry pose
         (the lane's point ``entry``, turned along it), parked into as a standing slot is
-        (core/vehicle.py's park: it backs up and drives in again until it is lined up); once
+        (core/vehicle.py's park: the shortest way a car can drive to it); once
         within LANE_ALONG_TOL_M of it along the lane, and within park's tolerances across it
         and in heading, stage 2: the exit pose, driven to along the lane. There the lane ends
         (every engagement on it). A car still on stage 1 LANE_PATIENCE_S after it took the

@@ -113,7 +113,7 @@ class FormationController:
         self._verlet = None  # (positions at the search, i, j) of the candidate pairs
         self._car = agents.car
         self.speed_mps = np.zeros(agents.n)  # car-like agents' rear-axle speeds (signed)
-        self._parking = np.zeros(agents.n, dtype=int)  # cars parking: 1 driving in, 2 backing
+        self._parking = np.zeros(agents.n, dtype=int)  # cars parking: 1 forwards, 2 backwards
         self._gear = np.zeros(agents.n)  # +1 forwards, -1 reverse, 0 not yet moved
         self._stood_since = np.full(agents.n, -np.inf)  # when each car last came to a stop
 

@@ -185,7 +185,6 @@ PARK_REACH = 3.0  # parking starts within this many least turning radii of the s
 PARK_CREEP_MPS = 0.5  # the least speed of a parking car more than 10 cm from where it goes
 PARK_LEAST_MPS = 0.05  # ... and its least speed before a change of direction
 PARK_CUSP_COST = 0.5  # a change of direction costs as much as this many radii driven
-PARK_PLAN_REACH = 3.0  # the last this many radii are planned
 PARK_BLOCKED_RADII = 1.0  # a plan does not drive into a neighbour this close ahead or behind
 
 
@@ -234,43 +233,45 @@ def park(
     free_m=None,
     look_s=0.05,
 ):
-    """Park car-like agents into standing slots: the rear axle follows the slot's line in,
-    and the last metres are the shortest way a car can drive.
+    """Park car-like agents into standing slots along the shortest way a car can drive there.
 
     A standing reference cannot be reached by any smooth time-invariant law (Brockett), so
-    this one switches (Choice). With the slot's rear axle r_d, its heading phi_d and the
-    car's rear axle r, let xi and eta be r - r_d along and across the slot's line,
-    psi = phi - phi_d, R = 1 / kappa_max the least turning radius and sigma the direction of
-    motion.
+    this one plans (Choice). With the slot's rear axle r_d, its heading phi_d and the car's
+    rear axle r, let xi and eta be r - r_d along and across the slot's line,
+    psi = phi - phi_d and R = 1 / kappa_max the least turning radius.
 
-    - Driving in: the car drives along the line towards the slot, v = -gain xi (at least
-      PARK_CREEP_MPS until 10 cm from where it goes), steering with the vector-field
-      path-following law kappa = -sigma (2 / R) (psi - psi_d), psi_d = -sigma atan(eta / R):
-      it heads for the line at up to 90 degrees when far from it and, linearised per metre
-      driven, eta'' + (2/R) eta' + (2/R^2) eta = 0 forwards and backwards alike (damping
-      1/sqrt(2)). Lined up (|eta| < PARK_LATERAL_TOL_M, |psi| < PARK_HEADING_TOL_RAD) it
-      drives along the line to the slot, backwards if it has overshot.
-    - The last metres: within PARK_PLAN_REACH R of the slot (1.5 times that once there),
-      or come to it (xi > -0.05 R), and not lined up, the car drives the first piece of the
-      shortest Reeds-Shepp path from its rear axle's pose to the slot's
-      (core/reeds_shepp.py: arcs of radius R and straights, forwards and backwards), where a
-      change of direction costs PARK_CUSP_COST R (a gear change stands 0.5 s) and so does
-      setting off against the way the car moves. The path is planned again at every call (a
-      receding horizon: the rest of such a path is the best path from where the car has got
-      to, so the plan holds as it is driven, and it follows a car that was pushed aside). Its
-      speed is v = gain d + PARK_CREEP_MPS min(|d| / 0.1, 1) sign d + PARK_LEAST_MPS sign d,
-      d the signed distance left before the path's next change of direction: it gets there
-      in finite time and passes it by at most PARK_LEAST_MPS h, which the next plan drives
-      back. (Before stop 18 a car not lined up at its slot backed up 2 (R + |eta|), about
-      5 m, and drove in again: a car on its slot 0.6 rad off took 12 s. The plan from
-      anywhere near, tried first, drove cars that had overshot their slots straight back
-      into the cars behind them.)
+    - Not lined up (|eta| >= PARK_LATERAL_TOL_M or |psi| >= PARK_HEADING_TOL_RAD): the car
+      drives the first run of the shortest Reeds-Shepp path from its rear axle's pose to the
+      slot's (core/reeds_shepp.py: arcs of radius R and straights, forwards and backwards),
+      planned again at every call. A receding horizon: the rest of such a path is the best
+      path from where the car has got to, so the plan holds as it is driven, and a car the
+      potentials pushed aside gets a new one.
+      - Shortest in time rather than length: a change of direction costs PARK_CUSP_COST R (a
+        gear change stands), and so does setting off against the way the car moves (state).
+      - ``free_m`` (n, 2, :func:`free_way_m`): a way, ahead or behind, with something within
+        PARK_BLOCKED_RADII R on it is blocked; a path driving into it farther than the room
+        there is taken only if every path does (the car does not back into the one behind).
+      - Speed v = gain d + PARK_CREEP_MPS min(|d| / 0.1, 1) sign d + PARK_LEAST_MPS sign d,
+        within what ``max_decel_mps2`` can stop in, d the signed distance left before the
+        path's next change of direction: it gets there in finite time and passes it by at
+        most PARK_LEAST_MPS times a sub-step, which the next plan drives back.
+      - Curvature: the path's mean over the next ``look_s`` seconds of driving at v (the
+        longest sub-step), so that a piece of a few millimetres does not steer a whole one.
+    - Lined up: it drives along the slot's line to the slot, v = -gain xi (at least
+      PARK_CREEP_MPS until 10 cm from it), either way, steering with the vector-field law
+      kappa = -sigma (2 / R) (psi - psi_d), psi_d = -sigma atan(eta / R) (sigma the
+      direction of motion; linearised per metre driven, eta'' + (2/R) eta' + (2/R^2) eta = 0
+      forwards and backwards), which keeps it lined up.
+
+    (Until stop 17 a car drove in along the slot's line with that law from anywhere near
+    and, come to its slot not lined up, backed up 2 (R + |eta|), about 5 m, and drove in
+    again: a car on its slot 0.64 rad off drove 17 m in 8 s.)
 
     An agent starts parking within PARK_REACH * R of its slot and goes on until it is twice
     as far; farther agents drive to the slot with the general law. state: (n,) int, 0 not
-    parking, 1 driving in, 2 planning forwards, 3 planning backwards (the caller keeps it
-    between calls). Returns the rear axle's wanted speed (n,), its curvature (n,) and the new
-    state (0 where the general law drives).
+    parking, 1 forwards, 2 backwards (the caller keeps it between calls). Returns the rear
+    axle's wanted speed (n,), its curvature (n,) and the new state (0 where the general law
+    drives).
     """
     lev = 0.5 * np.asarray(wheelbase_m, dtype=float)
     km = np.asarray(max_curvature_1pm, dtype=float)
@@ -288,26 +289,10 @@ def park(
     reach = dist / (PARK_REACH * radius)
     near = np.where(state > 0, reach < 2.0, reach < 1.0)  # hysteresis: no chatter at the edge
     done = (np.abs(eta) < PARK_LATERAL_TOL_M) & (np.abs(psi) < PARK_HEADING_TOL_RAD)
-    planning = state >= 3
-    close = dist < np.where(planning, 1.5, 1.0) * PARK_PLAN_REACH * radius
-    plan = near & ~done & close
-    back_to = -2.0 * (radius + np.abs(eta))
-    backing = (state == 2) & near
-    backing &= ~(done | (xi < 0.95 * back_to))
-    backing |= near & ~done & (xi > -0.05 * radius)
-    backing &= ~plan
+    plan = near & ~done
 
-    # backing up to -2 (R + |eta|); or, lined up, along the line to the slot either way;
-    # else forwards
-    def towards(target):  # v = gain (target - xi), at least PARK_CREEP_MPS outside 10 cm
-        gap = target - xi
-        return gain_1ps * gap + PARK_CREEP_MPS * np.clip(gap / 0.1, -1.0, 1.0)
-
-    v = np.where(
-        backing,
-        np.minimum(towards(back_to), 0.0),
-        np.where(done, towards(0.0), np.maximum(towards(0.0), 0.0)),
-    )
+    # lined up: along the line to the slot, either way, keeping to the line
+    v = -gain_1ps * xi - PARK_CREEP_MPS * np.clip(xi / 0.1, -1.0, 1.0)
     sigma = np.where(v < 0, -1.0, 1.0)
     psi_d = -sigma * np.arctan(eta / radius)
     kappa = np.clip(-sigma * (2.0 / radius) * np.angle(np.exp(1j * (psi - psi_d))), -km, km)
@@ -319,12 +304,12 @@ def park(
         start = np.column_stack([rear[plan], q[plan, 2]])
         goal = np.column_stack([rear_d[plan], q_slot[plan, 2]])
         was = state[plan]
-        way = np.where((was == 2) | (was == 4), -1.0, np.where(was > 0, 1.0, 0.0))
+        way = np.where(was == 2, -1.0, np.where(was == 1, 1.0, 0.0))
         lengths, curvatures = shortest(
             start, goal, radius[plan], PARK_CUSP_COST * radius[plan], way,
             None if free_m is None else blocked[plan],
         )  # fmt: skip
-        kappa[plan], run = first_run(lengths, curvatures)
+        _, run = first_run(lengths, curvatures)
         speed = (
             gain_1ps * np.abs(run)
             + PARK_CREEP_MPS * np.minimum(np.abs(run) / 0.1, 1.0)
@@ -334,5 +319,4 @@ def park(
         v[plan] = np.sign(run) * np.minimum(speed, np.maximum(stop, PARK_LEAST_MPS))
         # the curvature over the way the next sub-step drives (at most look_s long)
         kappa[plan] = curvature_ahead(lengths, curvatures, np.abs(v[plan]) * look_s + 1e-3)
-    new = np.where(plan, np.where(v < 0, 4, 3), np.where(backing, 2, 1))
-    return v, kappa, np.where(near, new, 0)
+    return v, kappa, np.where(near, np.where(v < 0, 2, 1), 0)
