@@ -185,7 +185,7 @@ PARK_REACH = 3.0  # parking starts within this many least turning radii of the s
 PARK_CREEP_MPS = 0.5  # the least speed of a parking car more than 10 cm from where it goes
 PARK_LEAST_MPS = 0.05  # ... and its least speed before a change of direction
 PARK_CUSP_COST = 0.5  # a change of direction costs as much as this many radii driven
-PARK_BLOCKED_RADII = 1.0  # a plan does not drive into a neighbour this close ahead or behind
+PARK_BLOCKED_RADII = 1.0  # a plan does not back into a neighbour this close behind
 
 
 FREE_WAY_BAND_M = 0.2  # the free way ahead and behind is this much wider than the car, each side
@@ -248,8 +248,8 @@ def park(
       potentials pushed aside gets a new one.
       - Shortest in time rather than length: a change of direction costs PARK_CUSP_COST R (a
         gear change stands), and so does setting off against the way the car moves (state).
-      - ``free_m`` (n, 2, :func:`free_way_m`): a way, ahead or behind, with something within
-        PARK_BLOCKED_RADII R on it is blocked; a path driving into it farther than the room
+      - ``free_m`` (n, 2, :func:`free_way_m`): the way behind, with something within
+        PARK_BLOCKED_RADII R on it, is blocked; a path backing into it farther than the room
         there is taken only if every path does (the car does not back into the one behind).
       - Speed v = gain d + PARK_CREEP_MPS min(|d| / 0.1, 1) sign d + PARK_LEAST_MPS sign d,
         within what ``max_decel_mps2`` can stop in, d the signed distance left before the
@@ -298,9 +298,16 @@ def park(
     kappa = np.clip(-sigma * (2.0 / radius) * np.angle(np.exp(1j * (psi - psi_d))), -km, km)
     if plan.any():
         if free_m is not None:
-            # a way counts as blocked where a neighbour is within a turning radius on it
-            free = np.asarray(free_m, dtype=float)
-            blocked = np.where(free < PARK_BLOCKED_RADII * radius[:, None], free, np.inf)
+            # the way behind counts as blocked where a neighbour is within PARK_BLOCKED_RADII
+            # R on it; the way ahead never does (a car drives up to what is ahead as the
+            # potentials let it, as on the general law; blocked ahead too, plans flipped
+            # between forwards and backwards as the car turned and a neighbour came into and
+            # out of the band ahead of it, and it stood)
+            behind = np.asarray(free_m, dtype=float)[:, 1]
+            blocked = np.column_stack(
+                [np.full(len(behind), np.inf),
+                 np.where(behind < PARK_BLOCKED_RADII * radius, behind, np.inf)]
+            )  # fmt: skip
         start = np.column_stack([rear[plan], q[plan, 2]])
         goal = np.column_stack([rear_d[plan], q_slot[plan, 2]])
         was = state[plan]
