@@ -1,6 +1,6 @@
 """The shortest paths of a car that goes forwards and backwards (rect_platoon/core/
-reeds_shepp.py): they end where they should (by an integration of the bicycle independent of
-the module's own), with the right pieces, no shorter than any car can do and as short as the
+reeds_shepp.py): they end where they should (by a fine Euler integration of the bicycle, and
+by its exact arcs), with the right pieces, no shorter than any car can do and as short as the
 known cases; the cost of cusps and of blocked ways picks the paths it should."""
 
 from __future__ import annotations
@@ -8,11 +8,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rect_platoon.core.reeds_shepp import curvature_ahead, drive, first_run, shortest
+from rect_platoon.core.reeds_shepp import curvature_ahead, first_run, shortest
+from rect_platoon.core.vehicle import arc_motion
 
 
 def _euler(start, lengths, curvatures, steps=4000):
-    """The rear axle driven along the pieces by small Euler steps (not the module's arcs)."""
+    """The rear axle driven along the pieces by small Euler steps (not the exact arcs)."""
     p = np.array(start, dtype=float)
     for k in range(lengths.shape[1]):
         ds = lengths[:, k] / steps
@@ -20,6 +21,14 @@ def _euler(start, lengths, curvatures, steps=4000):
             p[:, 0] += ds * np.cos(p[:, 2])
             p[:, 1] += ds * np.sin(p[:, 2])
             p[:, 2] += ds * curvatures[:, k]
+    return p
+
+
+def drive(start, lengths, curvatures):
+    """The rear axle driven along the pieces exactly: the bicycle's arcs with no wheelbase."""
+    p = np.array(start, dtype=float)
+    for k in range(lengths.shape[1]):
+        p = arc_motion(p, lengths[:, k], curvatures[:, k], 0.0)
     return p
 
 

@@ -554,10 +554,7 @@ class Avoidance:
 
     def _sensed_rects(self, i, p, agents, obstacles) -> np.ndarray:
         """(m, 5) the rectangles agent i at p senses, circles as their bounding squares."""
-        rects, circles = obstacles.within(p[0], p[1], agents.sensing_range_m[i])
-        c = obstacles.circles[circles]
-        squares = np.column_stack([c[:, :2], np.zeros(len(c)), 2 * c[:, 2], 2 * c[:, 2]])
-        return np.vstack([obstacles.rects[rects], squares])
+        return obstacles.as_rects(*obstacles.within(p[0], p[1], agents.sensing_range_m[i]))
 
     def _find_lane(self, i, key, t, q, agents, obstacles) -> "Lane | None":
         """The clear lane of :meth:`_engage_lane` nearest the straight way, or None; its

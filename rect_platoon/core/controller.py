@@ -567,15 +567,8 @@ class FormationController:
             # the free way ahead and behind each parking car, past the other agents and the
             # obstacles (circles as their squares): its plan does not back into a neighbour
             idx = np.flatnonzero(car)[standing]
-            circ = obstacles.circles
-            others = np.vstack(
-                [
-                    np.column_stack([q, ag.length_m, ag.width_m]),
-                    obstacles.rects,
-                    np.column_stack([circ[:, :2], np.zeros(len(circ)), 2 * circ[:, 2:3],
-                                     2 * circ[:, 2:3]]),
-                ]
-            )  # fmt: skip
+            agents_rects = np.column_stack([q, ag.length_m, ag.width_m])
+            others = np.vstack([agents_rects, obstacles.as_rects()])
             free = free_way_m(q[idx], ag.length_m[idx], ag.width_m[idx], others, skip=idx)
             v_p, k_p, state[standing] = park(
                 q[car][standing],

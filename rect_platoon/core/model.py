@@ -323,6 +323,13 @@ class Obstacles:
         """Speeds of the rectangles, then of the circles."""
         return np.hypot(*np.vstack([self.rect_velocity, self.circle_velocity]).T)
 
+    def as_rects(self, rects=slice(None), circles=slice(None)) -> np.ndarray:
+        """(m, 5) the rectangles ``rects`` (a mask or index; all by default), then the circles
+        ``circles`` as their bounding squares (x, y, 0, 2 r, 2 r)."""
+        c = self.circles[circles]
+        squares = np.column_stack([c[:, :2], np.zeros(len(c)), 2 * c[:, 2], 2 * c[:, 2]])
+        return np.vstack([self.rects[rects], squares])
+
     def within(self, x: float, y: float, range_m: float) -> tuple[np.ndarray, np.ndarray]:
         """Which rectangles and which circles come within ``range_m`` of the point (x, y)
         (their nearest point): two boolean masks."""

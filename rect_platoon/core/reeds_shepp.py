@@ -14,22 +14,19 @@ symmetries: time flip (x, y, phi) -> (-x, y, -phi) negates the lengths, reflecti
 x sin phi - y cos phi, phi) reverses the pieces' order.
 
 :func:`shortest` returns, for each pose pair, the pieces of the shortest word: their signed
-lengths in metres and their curvatures. :func:`drive` moves a rear-axle pose along pieces
-(for tests and for following a path). Pure numpy; every formula works on arrays.
+lengths in metres and their curvatures (``vehicle.arc_motion`` with a wheelbase of 0 drives a
+rear-axle pose along them). Pure numpy; every formula works on arrays.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .potentials import wrap_angle
+
 _TOL = 1e-10  # a formula's sign conditions, with round-off
 _LIVE_M = 1e-9  # a piece shorter than this (in the units given) has no length
 _HALF_PI = 0.5 * np.pi
-
-
-def _mod2pi(a):
-    """a wrapped into [-pi, pi)."""
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def _polar(x, y):
@@ -37,13 +34,13 @@ def _polar(x, y):
 
 
 def _tau_omega(u, v, xi, eta, phi):
-    delta = _mod2pi(u - v)
+    delta = wrap_angle(u - v)
     a = np.sin(u) - np.sin(delta)
     b = np.cos(u) - np.cos(delta) - 1.0
     t1 = np.arctan2(eta * a - xi * b, xi * a + eta * b)
     t2 = 2.0 * (np.cos(delta) - np.cos(v) - np.cos(u)) + 3.0
-    tau = np.where(t2 < 0.0, _mod2pi(t1 + np.pi), _mod2pi(t1))
-    return tau, _mod2pi(tau - u + v - phi)
+    tau = np.where(t2 < 0.0, wrap_angle(t1 + np.pi), wrap_angle(t1))
+    return tau, wrap_angle(tau - u + v - phi)
 
 
 # Each formula: (x, y, phi) arrays -> (t, u, v, ok). ------------------------------------------
@@ -51,7 +48,7 @@ def _tau_omega(u, v, xi, eta, phi):
 
 def _lsl(x, y, phi):  # 8.1: L+ S+ L+
     u, t = _polar(x - np.sin(phi), y - 1.0 + np.cos(phi))
-    v = _mod2pi(phi - t)
+    v = wrap_angle(phi - t)
     return t, u, v, (t >= -_TOL) & (v >= -_TOL)
 
 
@@ -59,8 +56,8 @@ def _lsr(x, y, phi):  # 8.2: L+ S+ R+
     u1, t1 = _polar(x + np.sin(phi), y - 1.0 - np.cos(phi))
     ok = u1 * u1 >= 4.0
     u = np.sqrt(np.maximum(u1 * u1 - 4.0, 0.0))
-    t = _mod2pi(t1 + np.arctan2(2.0, u))
-    v = _mod2pi(t - phi)
+    t = wrap_angle(t1 + np.arctan2(2.0, u))
+    v = wrap_angle(t - phi)
     return t, u, v, ok & (t >= -_TOL) & (v >= -_TOL)
 
 
@@ -68,8 +65,8 @@ def _lrl(x, y, phi):  # 8.3: L+ R- L
     u1, theta = _polar(x - np.sin(phi), y - 1.0 + np.cos(phi))
     ok = u1 <= 4.0
     u = -2.0 * np.arcsin(np.minimum(0.25 * u1, 1.0))
-    t = _mod2pi(theta + 0.5 * u + np.pi)
-    v = _mod2pi(phi - t + u)
+    t = wrap_angle(theta + 0.5 * u + np.pi)
+    v = wrap_angle(phi - t + u)
     return t, u, v, ok & (t >= -_TOL) & (u <= _TOL)
 
 
@@ -97,8 +94,8 @@ def _lrsl(x, y, phi):  # 8.9: L+ R-(pi/2) S- L-
     ok = rho >= 2.0
     r = np.sqrt(np.maximum(rho * rho - 4.0, 0.0))
     u = 2.0 - r
-    t = _mod2pi(theta + np.arctan2(r, -2.0))
-    v = _mod2pi(phi - _HALF_PI - t)
+    t = wrap_angle(theta + np.arctan2(r, -2.0))
+    v = wrap_angle(phi - _HALF_PI - t)
     return t, u, v, ok & (t >= -_TOL) & (u <= _TOL) & (v <= _TOL)
 
 
@@ -108,7 +105,7 @@ def _lrsr(x, y, phi):  # 8.10: L+ R-(pi/2) S- R-
     ok = rho >= 2.0
     t = theta
     u = 2.0 - rho
-    v = _mod2pi(t + _HALF_PI - phi)
+    v = wrap_angle(t + _HALF_PI - phi)
     return t, u, v, ok & (t >= -_TOL) & (u <= _TOL) & (v <= _TOL)
 
 
@@ -117,8 +114,8 @@ def _lrslr(x, y, phi):  # 8.11: L+ R-(pi/2) S- L-(pi/2) R+
     rho, _ = _polar(xi, eta)
     ok = rho >= 2.0
     u = 4.0 - np.sqrt(np.maximum(rho * rho - 4.0, 0.0))
-    t = _mod2pi(np.arctan2((4.0 - u) * xi - 2.0 * eta, -2.0 * xi + (u - 4.0) * eta))
-    v = _mod2pi(t - phi)
+    t = wrap_angle(np.arctan2((4.0 - u) * xi - 2.0 * eta, -2.0 * xi + (u - 4.0) * eta))
+    v = wrap_angle(t - phi)
     return t, u, v, ok & (u <= _TOL) & (t >= -_TOL) & (v >= -_TOL)
 
 
@@ -193,7 +190,7 @@ def shortest(start, goal, radius_m, cusp_cost_m=0.0, direction=0, free_m=None):
     c, s = np.cos(start[:, 2]), np.sin(start[:, 2])
     x = (c * d[:, 0] + s * d[:, 1]) / radius
     y = (-s * d[:, 0] + c * d[:, 1]) / radius
-    phi = _mod2pi(goal[:, 2] - start[:, 2])
+    phi = wrap_angle(goal[:, 2] - start[:, 2])
     seg, sgn = _candidates(x, y, phi)
     total = np.abs(seg).sum(axis=2)
     cusp = np.broadcast_to(np.asarray(cusp_cost_m, dtype=float), (n,)) / radius
@@ -262,17 +259,3 @@ def curvature_ahead(lengths_m, curvatures_1pm, look_m):
     mean = np.divide((take * curvatures_1pm).sum(axis=-1), total,
                      out=np.zeros_like(total), where=total > 0)  # fmt: skip
     return np.where(total > 0, mean, first_run(lengths_m, curvatures_1pm)[0])
-
-
-def drive(pose, lengths_m, curvatures_1pm):
-    """Rear-axle poses (n, 3) after driving the pieces exactly (arcs and straights)."""
-    p = np.array(pose, dtype=float)
-    for k in range(np.shape(lengths_m)[1]):
-        s, kap = lengths_m[:, k], curvatures_1pm[:, k]
-        turn = s * kap
-        mid = p[:, 2] + 0.5 * turn
-        chord = s * np.sinc(turn / (2 * np.pi))
-        p[:, 0] += chord * np.cos(mid)
-        p[:, 1] += chord * np.sin(mid)
-        p[:, 2] += turn
-    return p
