@@ -33,7 +33,9 @@ class RunResult:
     summary: dict
 
 
-def run(scenario: Scenario, out_dir, quiet: bool = True, record_format: str = "csv") -> RunResult:
+def run(
+    scenario: Scenario, out_dir, quiet: bool = True, record_format: str = "csv", on_substep=None
+) -> RunResult:
     """Run a scenario headless; trajectories and obstacles are written as the run goes.
 
     However the run ends, every whole step recorded stays and summary.json says how it ended
@@ -42,16 +44,20 @@ def run(scenario: Scenario, out_dir, quiet: bool = True, record_format: str = "c
     ``"terminated"``, and KeyboardInterrupt (or :class:`~rect_platoon.progress.Terminated`) is
     raised again for the caller. An error mid-run ends it as ``"failed"`` and raises
     :class:`~rect_platoon.outcome.RunFailed` with the one-line reason. ``record_format``:
-    "csv" or "parquet" (see :class:`~rect_platoon.recording.Recorder`).
+    "csv" or "parquet" (see :class:`~rect_platoon.recording.Recorder`). ``on_substep``: the
+    controller's observer of every sub-step (:class:`FormationController`'s ``on_substep``).
     """
     with stop_at_step_end() as stop:
-        return _run(scenario, out_dir, quiet, stop, record_format)
+        return _run(scenario, out_dir, quiet, stop, record_format, on_substep)
 
 
-def _run(scenario: Scenario, out_dir, quiet: bool, stop, record_format="csv") -> RunResult:
+def _run(
+    scenario: Scenario, out_dir, quiet: bool, stop, record_format="csv", on_substep=None
+) -> RunResult:
     out_dir = Path(out_dir)
     agents, obstacles = scenario.agents, scenario.obstacles
     controller = FormationController(scenario.params, agents, scenario.formation)
+    controller.on_substep = on_substep
     recorder = Recorder(out_dir, [f"agent{k}" for k in range(agents.n)], format=record_format)
     clock = FormationClock()
     q = scenario.initial.copy()

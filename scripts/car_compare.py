@@ -6,7 +6,10 @@
 The scenario files are used as they are, with ``agents.model`` switched. Each run's CSVs are
 checked with shapely (tests/oracle.py, independent of the controller's geometry); slip,
 curvature and reversing are measured at the rear axle from the CSV
-(:func:`rect_platoon.analysis.measures.car_motion`), for both models alike.
+(:func:`rect_platoon.analysis.measures.car_motion`), for both models alike. Slip and
+curvature are measured a second time on every pose the run's sub-steps produced (the
+controller's ``on_substep``; columns ``*_sub``): a record interval may hold several arcs
+(an S-bend), whose chord the record-level measure cannot tell from a slip.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from oracle import min_gaps as shapely_min_gaps  # noqa: E402
 
 from rect_platoon.analysis import load_run  # noqa: E402
-from rect_platoon.analysis.measures import car_motion  # noqa: E402
+from rect_platoon.analysis.measures import SubstepTrace, car_motion  # noqa: E402
 from rect_platoon.kinematic import run  # noqa: E402
 from rect_platoon.scenario import build  # noqa: E402
 
@@ -52,9 +55,11 @@ def one(job):
     name, model, seed, step_s, out = job
     sc = scenario_for(name, model, seed, step_s)
     d = Path(out) / f"{name}_{model}_s{seed}_dt{step_s}"
-    s = run(sc, d).summary
+    trace = SubstepTrace(sc.initial)
+    s = run(sc, d, on_substep=trace).summary
     aa, ao = shapely_min_gaps(d)
     m = car_motion(load_run(d), sc.agents.wheelbase_m)
+    sub = trace.motion(sc.agents.wheelbase_m)
     limit = float(np.min(sc.agents.max_curvature_1pm))
     slip = np.degrees(m["slip_rad"])
     return {
@@ -69,6 +74,8 @@ def one(job):
         "slip_p95_deg": float(np.percentile(slip, 95)) if slip.size else 0.0,
         "slip_max_deg": float(slip.max(initial=0.0)),
         "curv_max_ratio": float(m["curvature_1pm"].max(initial=0.0)) / limit,
+        "slip_max_deg_sub": float(np.degrees(sub["slip_rad"]).max(initial=0.0)),
+        "curv_max_ratio_sub": float(sub["curvature_1pm"].max(initial=0.0)) / limit,
         "reverse_share": m["reversing"] / max(1, m["moving"]),
         "turns_on_spot": m["turns_on_spot"],
         "direction_changes": m["direction_changes"],
@@ -115,6 +122,8 @@ def main(argv=None) -> int:
         slip_p95_deg=("slip_p95_deg", "max"),
         slip_max_deg=("slip_max_deg", "max"),
         curv_max_ratio=("curv_max_ratio", "max"),
+        slip_max_deg_sub=("slip_max_deg_sub", "max"),
+        curv_max_ratio_sub=("curv_max_ratio_sub", "max"),
         reverse_share=("reverse_share", "mean"),
         turns_on_spot=("turns_on_spot", "sum"),
         direction_changes=("direction_changes", "median"),

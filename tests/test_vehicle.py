@@ -12,7 +12,7 @@ import shapely
 from oracle import corners, min_gaps
 
 from rect_platoon.analysis import load_run
-from rect_platoon.analysis.measures import car_motion
+from rect_platoon.analysis.measures import SubstepTrace, car_motion
 from rect_platoon.core import controller as controller_module
 from rect_platoon.core.controller import FormationController
 from rect_platoon.core.formations import Formation
@@ -118,13 +118,19 @@ def test_swept_bound_covers_every_point_on_the_way():
     assert np.any(travelled.max(axis=1) > chord_bound + 1e-6)
 
 
-def test_nearest_twist_is_feasible_and_nearest():
-    rng = np.random.default_rng(5)
-    n = 400
+def _random_commands(rng, n):
+    """Commands u (n, 3) for n cars of random headings, wheelbases and steering limits."""
     u = rng.normal(0, 3, (n, 3))
     heading = rng.uniform(-4, 4, n)
     wheelbase = rng.uniform(1.5, 3.5, n)
     km = np.tan(np.radians(rng.uniform(20, 40, n))) / wheelbase
+    return u, heading, wheelbase, km
+
+
+def test_nearest_twist_is_feasible_and_nearest():
+    rng = np.random.default_rng(5)
+    n = 400
+    u, heading, wheelbase, km = _random_commands(rng, n)
     reverse = rng.random(n) < 0.5
     lam = 1.0
     v, kappa = nearest_twist(u, heading, wheelbase, km, lam, reverse)
@@ -157,6 +163,75 @@ def test_nearest_twist_is_feasible_and_nearest():
     v1, k1 = nearest_twist(feasible, heading, wheelbase, km, lam, reverse)
     np.testing.assert_allclose(v1, v0, rtol=1e-9)
     np.testing.assert_allclose(k1, k0, rtol=1e-9, atol=1e-12)
+
+
+def test_a_kept_gear_holds_while_driving_that_way_does_well_and_not_into_the_push():
+    from rect_platoon.core.vehicle import KEEP_GEAR_SHARE
+
+    rng = np.random.default_rng(7)
+    n = 2000
+    u, heading, wheelbase, km = _random_commands(rng, n)
+    reverse = np.ones(n, dtype=bool)
+    gear = rng.choice([-1.0, 0.0, 1.0], n)
+    push = rng.normal(0, 3, (n, 3)) * (rng.random(n) < 0.5)[:, None]
+    lam = 1.0
+    free_v, free_k = nearest_twist(u, heading, wheelbase, km, lam, reverse)
+    v, kappa = nearest_twist(u, heading, wheelbase, km, lam, reverse, gear, push)
+    assert np.all(np.abs(kappa) <= km + 1e-12)
+    # the best twist the kept way (backwards, the cost of (v, omega) against u is that of
+    # (-v, -omega) against -u, at the same curvature: the nearest reversing twist is the
+    # nearest forward one to -u, negated)
+    fwd = nearest_twist(u, heading, wheelbase, km, lam, np.zeros(n, dtype=bool))
+    back = nearest_twist(-u, heading, wheelbase, km, lam, np.zeros(n, dtype=bool))
+    kept_v = np.where(gear > 0, fwd[0], -back[0])
+    kept_k = np.where(gear > 0, fwd[1], back[1])
+    e = np.column_stack([np.cos(heading), np.sin(heading)])
+    perp = np.column_stack([-np.sin(heading), np.cos(heading)])
+
+    def twist(vv, kk):
+        om = vv * kk
+        return np.column_stack([vv[:, None] * e + (om * wheelbase / 2)[:, None] * perp, om])
+
+    def cost(vv, kk):
+        d = twist(vv, kk) - u
+        return d[:, 0] ** 2 + d[:, 1] ** 2 + lam**2 * d[:, 2] ** 2
+
+    stand = cost(np.zeros(n), np.zeros(n))
+    saved_kept, saved_best = stand - cost(kept_v, kept_k), stand - cost(free_v, free_k)
+    along_push = np.sum(push * twist(kept_v, kept_k), axis=1)
+    holds = (gear != 0) & (kept_v != 0) & (saved_kept >= KEEP_GEAR_SHARE * saved_best)
+    holds &= along_push >= 0
+    assert 0.1 * n < holds.sum() and np.any(holds & (np.sign(free_v) != gear))  # not vacuous
+    np.testing.assert_allclose(v[holds], kept_v[holds], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(kappa[holds], kept_k[holds], rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(v[~holds], free_v[~holds])
+    # the case it is for: the command mostly across the car and a little behind it, where
+    # backing up is nearer it but driving on (turning towards it) does nearly as well
+    u1 = np.array([[-0.3, 3.0, 0.0]])  # heading 0: 3 m/s to the left, a little behind
+    v_free, _ = nearest_twist(u1, [0.0], 2.0, 0.35, lam, [True])
+    v_kept, k_kept = nearest_twist(u1, [0.0], 2.0, 0.35, lam, [True], [1.0])
+    assert v_free[0] < 0 < v_kept[0] and k_kept[0] == pytest.approx(0.35)
+    # ... but not where that drives into a neighbour's push (here: one ahead of it)
+    v_pushed, _ = nearest_twist(u1, [0.0], 2.0, 0.35, lam, [True], [1.0], [[-1.0, 0.0, 0.0]])
+    assert v_pushed[0] == v_free[0]
+    # a command straight behind the car: driving on does not help, and it backs up
+    v_back, _ = nearest_twist(np.array([[-3.0, 0.0, 0.0]]), [0.0], 2.0, 0.35, lam, [True], [1.0])
+    assert v_back[0] == pytest.approx(-3.0)
+
+
+def test_a_car_following_a_moving_slot_keeps_its_gear_and_the_circle_forms(tmp_path):
+    # the bicycle circle (0.05 s): cars that met stood a gap of 0.2-0.3 m apart, each with
+    # its slot beside or behind it; the sign of the command along each heading flipped as
+    # the slots ran on, and each flip was a 0.5 s gear change stood out. They were declared
+    # stuck, escaped to escape points standing still while their slots ran on at 10 m/s,
+    # and the jam went round the circle: seed 21 formed at 27.2 s (seed 0 at 38.9 s).
+    # Keeping the gear: 10.0 s (17.7 s).
+    raw = tomllib.loads((SCENARIOS / "paper_circle.toml").read_text())
+    raw["agents"]["model"] = "bicycle"
+    sc = build(raw, "paper_circle-bicycle").with_overrides(seed=21, step_s=0.05, duration_s=15.0)
+    summary = run(sc, tmp_path).summary
+    assert min_gaps(tmp_path)[0] > 0
+    assert summary["formation_time_s"] is not None
 
 
 def test_limited_speed_keeps_every_limit():
@@ -316,6 +391,47 @@ def test_without_the_swept_bound_cars_collide(monkeypatch):
     assert _head_on(1.0) < 0
 
 
+def _side_by_side(gap_m, heading_rad, step_s, duration_s=3.0):
+    """Two 3 x 1 m cars side by side gap_m apart (the second at heading_rad), their slots
+    30 m ahead and moving on at 5 m/s; returns the least shapely gap seen and the last."""
+    agents = Agents([3.0, 3.0], [1.0, 1.0], model="bicycle")
+    formation = Formation("points", 2, speed_mps=5.0, points=((30.0, 0.0, 0.0), (30.0, 5.0, 0.0)))
+    c = FormationController(ControlParams(), agents, formation)
+    q = np.array([[0.0, 0.0, 0.0], [0.0, 1.0 + gap_m, heading_rad]])
+    obstacles, t, least, gap = Obstacles(), 0.0, np.inf, np.inf
+    c.command(0.0, q, obstacles)
+    for k in range(1, round(duration_s / step_s) + 1):
+        q, _, _ = c.step(t, q, step_s, obstacles)
+        t = k * step_s
+        c.command(t, q, obstacles)
+        a, b = shapely.polygons(corners(q[:, 0], q[:, 1], q[:, 2], [3.0, 3.0], [1.0, 1.0]))
+        gap = -1.0 if shapely.intersects(a, b) else shapely.distance(a, b)
+        least = min(least, gap)
+    return least, gap
+
+
+@pytest.mark.parametrize("step_s", [0.05, 0.5])
+@pytest.mark.parametrize("heading_rad", [0.0, np.pi])
+@pytest.mark.parametrize("gap_m", [0.02, 0.2])
+def test_cars_side_by_side_never_touch(gap_m, heading_rad, step_s):
+    # pushed apart across their headings, each car's nearest twist is a full-lock arc, and
+    # the ends behind the rear axle swing into the other car: the gap shrank by f at every
+    # sub-step, to 0 in floating point (a touch; shapely's intersects) within 1 s. The
+    # guard's floor (controller.GUARD_FLOOR_M) keeps it; without it this fails.
+    least, _ = _side_by_side(gap_m, heading_rad, step_s)
+    assert least >= 0.999e-3  # GUARD_FLOOR_M, 1 mm
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="side by side and pushed apart, cars stay jammed at the guard's floor: their "
+    "arcs close the gap (driving straight would slide them apart); not built",
+)
+def test_cars_side_by_side_drive_apart():
+    _, last = _side_by_side(0.02, np.pi, 0.05, duration_s=10.0)
+    assert last > 0.1
+
+
 def _car_scenario(name, step_s, seed, n, duration_s, tmp_path):
     raw = tomllib.loads((SCENARIOS / f"{name}.toml").read_text())
     rng = np.random.default_rng([seed, int(step_s * 100), 7])
@@ -337,14 +453,19 @@ def test_random_car_layouts_never_overlap_and_never_slip(name, step_s, seed, tmp
     rng = np.random.default_rng([seed, int(step_s * 100)])
     n = int(rng.integers(2, 13))
     sc = _car_scenario(name, step_s, seed, n, 6.0, tmp_path)
-    summary = run(sc, tmp_path).summary
+    trace = SubstepTrace(sc.initial)
+    summary = run(sc, tmp_path, on_substep=trace).summary
     agent_gap, _ = min_gaps(tmp_path)
     assert agent_gap > 0, f"{n} cars: two touched or overlapped (shapely gap {agent_gap})"
     assert summary["min_agent_gap_m"] > 0
     m = car_motion(load_run(tmp_path), sc.agents.wheelbase_m)
     assert m["turns_on_spot"] == 0
-    if step_s <= 0.05:  # one sub-step a record: the arcs are seen whole
-        assert np.degrees(m["slip_rad"].max(initial=0.0)) < 0.5
+    # every pose the sub-steps produced: no slip but rounding, the curvature within the limit
+    # (the records alone hold S-bends at 0.1 and 0.25 s, whose chords look like slip)
+    sub = trace.motion(sc.agents.wheelbase_m)
+    assert sub["slip_rad"].size > 0
+    assert np.degrees(sub["slip_rad"].max()) < 1e-6
+    assert np.all(sub["curvature_1pm"] <= np.min(sc.agents.max_curvature_1pm) * (1 + 1e-9))
 
 
 @pytest.mark.parametrize("n", [2, 8])
@@ -532,16 +653,17 @@ def test_queued_is_a_car_straight_behind_a_neighbour_whose_slot_moves():
 def test_cars_queued_behind_a_stopped_car_wait_and_the_circle_forms(
     queue_rule, monkeypatch, tmp_path
 ):
-    # seed 8 of the bicycle circle (0.05 s): a car stood (making room beside the car ahead,
+    # seed 57 of the bicycle circle (0.05 s): a car stood (making room beside the car ahead,
     # whose slot had run on), the car behind it stopped behind it and made room in turn, and
-    # the jam went round the circle for good (7.8 m off after 30 s). Queued cars wait instead.
+    # the jam went round the circle (9.7 m off after 30 s). Queued cars wait instead (formed
+    # at 9.8 s). Seed 8 showed it until cars kept their gear (nearest_twist's keep_gear).
     from rect_platoon.core import avoidance
 
     if not queue_rule:
         monkeypatch.setattr(avoidance.Avoidance, "_queued", lambda *_: False)
     raw = tomllib.loads((SCENARIOS / "paper_circle.toml").read_text())
     raw["agents"]["model"] = "bicycle"
-    sc = build(raw, "paper_circle-bicycle").with_overrides(seed=8, step_s=0.05, duration_s=20.0)
+    sc = build(raw, "paper_circle-bicycle").with_overrides(seed=57, step_s=0.05, duration_s=20.0)
     summary = run(sc, tmp_path).summary
     aa, _ = min_gaps(tmp_path)
     assert aa > 0

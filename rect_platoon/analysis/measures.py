@@ -206,15 +206,21 @@ def car_motion(run: Run, wheelbase_m, min_speed_mps: float = 0.5) -> dict:
     less than 1 cm, away from a change of direction. Returns numpy arrays of the measured
     intervals and counts (``direction_changes`` counts the sign changes).
     """
-    wheelbase = np.broadcast_to(np.asarray(wheelbase_m, dtype=float), (run.n_agents,))
-    q = run.q
+    return motion_measures(run.time_s, run.q, run.present, wheelbase_m, min_speed_mps)
+
+
+def motion_measures(time_s, q, present, wheelbase_m, min_speed_mps: float = 0.5) -> dict:
+    """:func:`car_motion` on arrays: times (T,), poses (T, N, 3), present (T, N) bool (for
+    instance every pose a run's sub-steps produced, one agent at a time)."""
+    n_agents = q.shape[1]
+    wheelbase = np.broadcast_to(np.asarray(wheelbase_m, dtype=float), (n_agents,))
     e = np.stack([np.cos(q[..., 2]), np.sin(q[..., 2])], axis=-1)
     rear = q[..., :2] - 0.5 * wheelbase[None, :, None] * e
-    dt = np.diff(run.time_s)[:, None]
+    dt = np.diff(time_s)[:, None]
     d = np.diff(rear, axis=0)
     dist = np.hypot(d[..., 0], d[..., 1])
     dphi = wrap_angle(np.diff(q[..., 2], axis=0))
-    both = run.present[1:] & run.present[:-1]
+    both = present[1:] & present[:-1]
     with np.errstate(invalid="ignore", divide="ignore"):
         speed = dist / dt
         along = np.arctan2(d[..., 1], d[..., 0])
@@ -234,7 +240,7 @@ def car_motion(run: Run, wheelbase_m, min_speed_mps: float = 0.5) -> dict:
     on_spot = both & (np.abs(dphi) > 0.05) & (dist < 0.01) & ~flip
     # direction changes: sign changes along each agent's moving intervals, standing ones skipped
     changes = 0
-    for a in range(run.n_agents):
+    for a in range(n_agents):
         s_a = sign[:, a][both[:, a] & (dist[:, a] > 1e-6)]
         changes += int(np.sum(s_a[1:] != s_a[:-1]))
     return {
@@ -245,3 +251,37 @@ def car_motion(run: Run, wheelbase_m, min_speed_mps: float = 0.5) -> dict:
         "moving": int(np.sum(moving)),
         "turns_on_spot": int(np.sum(on_spot)),
     }
+
+
+class SubstepTrace:
+    """Every pose a run's sub-steps produced, agent by agent: a FormationController's
+    ``on_substep`` (or kinematic.run's). A record interval may hold several arcs (an S-bend
+    within one step), whose chord :func:`car_motion` cannot tell from a slip; every sub-step
+    of a car is one arc, so :meth:`motion` measures the motion itself.
+
+        trace = SubstepTrace(scenario.initial)
+        run(scenario, out_dir, on_substep=trace)
+        slip = trace.motion(scenario.agents.wheelbase_m)["slip_rad"]
+    """
+
+    def __init__(self, q0):
+        n = len(q0)
+        self.parts = [(np.arange(n), np.zeros(n), np.array(q0, dtype=float))]
+
+    def __call__(self, clock, q, rows):
+        idx = np.flatnonzero(rows)
+        self.parts.append((idx, clock[idx].copy(), q[idx].copy()))
+
+    def motion(self, wheelbase_m) -> dict:
+        """Slip (rad) and curvature (1/m) of every moving sub-step, all agents together."""
+        idx, t, q = (np.concatenate(x) for x in zip(*self.parts))
+        slip, curvature = [], []
+        for a in range(len(self.parts[0][0])):
+            mine = idx == a  # appended in the order of the agent's own clock
+            m = motion_measures(
+                t[mine], q[mine][:, None, :], np.ones((int(mine.sum()), 1), dtype=bool),
+                wheelbase_m[a],
+            )  # fmt: skip
+            slip.append(m["slip_rad"])
+            curvature.append(m["curvature_1pm"])
+        return {"slip_rad": np.concatenate(slip), "curvature_1pm": np.concatenate(curvature)}

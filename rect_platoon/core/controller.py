@@ -8,13 +8,18 @@ The guard. Over a sub-step of length h an agent moving with translation dp and r
 moves none of its points farther than s_i = |dp| + |dphi| r_i (r_i its half-diagonal). Each
 agent's clearance g_i is its least gap to what it sees, capped by a horizon that bounds the gap
 to what it does not see (R_i - r_i - r_max for agents, nu_i - r_i for obstacles). The step is
-chosen so that s_i <= f g_i / 2 (f = ``guard_fraction``), and where the minimum sub-step would
-exceed it the agent's motion is scaled down to it. Then s_i + s_j <= f g_ij for every pair and
-s_i <= f g_ik for every static obstacle, so every gap keeps at least (1 - f) of itself over
-every sub-step, in continuous time, not only at the sample points: no collision at any step
-length. Car-like agents (``Agents.model == "bicycle"``) move on arcs instead of straight
-lines; for them s_i is the swept bound of :func:`rect_platoon.core.vehicle.swept_bound_m`,
-the farthest any point of the rectangle travels on the arc, and the argument is unchanged.
+chosen so that s_i <= b_i = min(f g_i, g_i - g_min) / 2 (f = ``guard_fraction``, g_min =
+GUARD_FLOOR_M), and where the minimum sub-step would exceed it the agent's motion is scaled down
+to it. Then s_i + s_j <= min(f g_ij, g_ij - g_min) for every pair and s_i <= the same of g_ik
+for every static obstacle, so every gap keeps at least (1 - f) of itself and never falls below
+g_min over every sub-step, in continuous time, not only at the sample points: no collision and
+no touch at any step length. (Above g_min / (1 - f), 2 mm, b_i is f g_i / 2. Without the floor a
+gap keeps (1 - f) of itself per sub-step, and a motion that closes it at every sub-step takes
+it to 0 in floating point within some fifty: two cars side by side, pushed apart, whose arcs
+swing their ends into each other did, tests/test_vehicle.py.) Car-like agents
+(``Agents.model == "bicycle"``) move on arcs instead of straight lines; for them s_i is the
+swept bound of :func:`rect_platoon.core.vehicle.swept_bound_m`, the farthest any point of the
+rectangle travels on the arc, and the argument is unchanged.
 The sub-steps are local: only the clusters of agents near contact take short ones, each on its
 own clock, and a cross-cluster budget keeps the argument exact between clusters
 (:meth:`FormationController._advance`).
@@ -48,6 +53,7 @@ from .model import Agents, ControlParams, Obstacles
 from .neighbours import neighbour_pairs, obstacle_candidates
 from .potentials import repulsion, wrap_angle
 from .vehicle import (
+    KEEP_GEAR_GAP_M,
     arc_motion,
     free_way_m,
     limited_speed,
@@ -57,6 +63,7 @@ from .vehicle import (
     turn_about,
 )
 
+GUARD_FLOOR_M = 1e-3  # the least gap the guard keeps (the module docstring)
 VERLET_SKIN_M = 2.0  # margin of the neighbour list: searched again after 1 m of motion
 # a car's way ahead (FormationController._clear_arc_twist): sampled every CLEAR_STEP_M along
 # its arc, over its stopping distance plus CLEAR_LOOKAHEAD_M; clear when CLEAR_MARGIN_M off
@@ -116,6 +123,11 @@ class FormationController:
         self._parking = np.zeros(agents.n, dtype=int)  # cars parking: 1 forwards, 2 backwards
         self._gear = np.zeros(agents.n)  # +1 forwards, -1 reverse, 0 not yet moved
         self._stood_since = np.full(agents.n, -np.inf)  # when each car last came to a stop
+        # an observer of the motion, for analysis: called after every sub-step with each
+        # agent's clock (n,), the poses q (n, 3; they change in place: copy what is kept) and
+        # the agents that moved in it (n,) bool. Not carried over by with_agents (the indices
+        # change there).
+        self.on_substep = None
 
     def agent_pairs(self, q):
         """The pairs (i < j, in lexicographic order) where one sees the other: centres within
@@ -358,32 +370,33 @@ class FormationController:
     def _advance(self, t, q, H, cmd: Command, obstacles: Obstacles):
         """Move every agent from t to t + H under the Command at t: local sub-stepping.
 
-        Each agent's sub-step would be h_i = b_i / v_i, its guard bound b_i = f g_i / 2 over
-        the fastest its points can move. Agents with h_i >= H move in one piece. The others
-        form clusters: the connected components of the pairs in range whose gap a full-speed
-        move over H could use up (f g_ij / 2 < H max(v_i, v_j)). Each cluster sub-steps on
-        its own clock, all its members with the same sub-step (the least its members ask for,
-        at least ``min_substep_s``); between sub-steps the law is evaluated again for its
+        Each agent's sub-step would be h_i = b_i / v_i, its guard bound b_i = b(g_i) over
+        the fastest its points can move (b(g) = min(f g, g - g_min) / 2, :func:`guard_bound`:
+        f g / 2 above 2 mm). Agents with h_i >= H move in one piece. The others form
+        clusters: the connected components of the pairs in range whose gap a full-speed move
+        over H could use up (f g_ij / 2 < H max(v_i, v_j)). Each cluster sub-steps on its own
+        clock, all its members with the same sub-step (the least its members ask for, at
+        least ``min_substep_s``); between sub-steps the law is evaluated again for its
         members (:meth:`_local_command`; Algorithm 1's state stays as the macro step's start
         left it: it runs once per macro step).
 
         No collision, exactly, across cluster boundaries too. Let g_ij be the gaps at t.
-        (a) An agent moving in one piece moves none of its points farther than f g_i / 2,
+        (a) An agent moving in one piece moves none of its points farther than b(g_i),
             g_i <= g_ij for every j (the pairs it sees; its horizon for those it does not).
-        (b) A cluster member's points move at most b_i^k = f g_i^k / 2 in its k-th sub-step,
-            g_i^k its least gap to its own cluster's members and to the obstacles, at the
-            sub-step's start, and at most B_i = f/2 min(g_ij : j outside its cluster; its
-            horizon; its moving obstacles' gaps) over the whole macro step, summed over its
-            sub-steps (the cross-cluster budget).
+        (b) A cluster member's points move at most b(g_i^k) in its k-th sub-step, g_i^k its
+            least gap to its own cluster's members and to the obstacles, at the sub-step's
+            start, and at most B_i = b(min(g_ij : j outside its cluster; its horizon; its
+            moving obstacles' gaps)) over the whole macro step, summed over its sub-steps
+            (the cross-cluster budget).
         Within a cluster both members of a pair take the same sub-steps, so (b) gives
-        s_i + s_j <= f g_ij^k in each: the guard's argument, sub-step by sub-step. Across
+        s_i + s_j <= 2 b(g_ij^k) in each: the guard's argument, sub-step by sub-step. Across
         clusters (or between a cluster and an agent moving in one piece), each side's whole
-        path over the macro step is at most f g_ij / 2 by (a) and the budget of (b), so the
-        pair keeps (1 - f) of g_ij at every instant (the gap between two shapes shrinks at
-        most by the distance their points travel). A moving obstacle closes at most f g / 2
-        of a gap over the macro step (H <= its obstacle time); the agent's budget holds its
-        own share. Dropping the budget breaks it: a member then keeps no account of the
-        agents outside its cluster while it sub-steps towards them
+        path over the macro step is at most b(g_ij) by (a) and the budget of (b), so the
+        pair keeps (1 - f) of g_ij, and g_min, at every instant (the gap between two shapes
+        shrinks at most by the distance their points travel). A moving obstacle closes at
+        most f g / 2 of a gap over the macro step (H <= its obstacle time); the agent's
+        budget holds its own share. Dropping the budget breaks it: a member then keeps no
+        account of the agents outside its cluster while it sub-steps towards them
         (tests/test_controller.py::test_local_substeps_keep_cross_cluster_gaps).
         """
         p, ag = self.params, self.agents
@@ -398,7 +411,7 @@ class FormationController:
         d_ref[:, 2] = wrap_angle(d_ref[:, 2])
         everyone = np.ones(n, dtype=bool)
         speed, twist = self._speeds(q, cmd, everyone, obstacles)
-        bound = f * cmd.clearance_m / 2
+        bound = guard_bound(cmd.clearance_m, f)
         wants = self._wants(bound, speed, cmd)
         budget = np.full(n, np.inf)
         label = np.arange(n)
@@ -425,12 +438,14 @@ class FormationController:
             used += s
             tau = np.where(rows, tau + h, tau)
             rounds += 1
+            if self.on_substep is not None:
+                self.on_substep(t + tau, q, rows)
             rows = cluster & (H - tau > 1e-12)
             if not rows.any():
                 return q, rounds
             cmd = self._local_command(q, rows, label, cmd, tau, H, d_ref / H, obstacles)
             speed, twist = self._speeds(q, cmd, rows, obstacles)
-            bound = f * cmd.clearance_m / 2
+            bound = guard_bound(cmd.clearance_m, f)
             wants = self._wants(bound, speed, cmd)
 
     def _wants(self, bound, speed, cmd: Command):
@@ -616,7 +631,22 @@ class FormationController:
         # when stuck.
         pushed = np.any(cmd.repulse[car] != 0, axis=1) | (cmd.rho[car] == 0)
         reverse = ag.reverse[car] & ~(moving & ~pushed)
-        v, kappa = nearest_twist(u, q[car, 2], wheelbase, km, p.car_heading_weight_m, reverse)
+        # Choice: a car following a moving slot keeps its gear while driving that way still
+        # does well and not against the potentials' push, unless it is within
+        # KEEP_GEAR_GAP_M of contact (vehicle.nearest_twist's keep_gear); parking (its own
+        # plan) and standing goals choose afresh at every evaluation
+        keeps = moving & (cmd.clearance_m[car] >= KEEP_GEAR_GAP_M)
+        keep_gear = np.where(keeps, self._gear[car], 0.0)
+        v, kappa = nearest_twist(
+            u,
+            q[car, 2],
+            wheelbase,
+            km,
+            p.car_heading_weight_m,
+            reverse,
+            keep_gear,
+            cmd.repulse[car],
+        )
         # Choice: a car that follows its moving slot forwards only and stands though its
         # command does not (the slot is behind it) turns about (vehicle.turn_about) unless
         # the slot comes towards it; not on a road, where it waits for its slot to come
@@ -759,7 +789,7 @@ class FormationController:
         The speed changes within the vehicle's accel and decel limits; a car changes its
         direction only after standing still for ``gear_change_s`` (a gear change: without
         it, a car with no accel limit could shuttle back and forth within a step). The guard
-        then holds the swept bound S (core/vehicle.py) within f g_i / 2: where it would not,
+        then holds the swept bound S (core/vehicle.py) within its bound b_i: where it would not,
         the distance is cut to fit (a braking the guard forces, beyond decel if it must:
         safety first)."""
         ag = self.agents
@@ -789,14 +819,21 @@ class FormationController:
 
 
 def cross_cluster_budget(horizon_m, i, j, gap_m, label, guard_fraction) -> np.ndarray:
-    """B_i of :meth:`FormationController._advance`: f / 2 times agent i's least gap to an
-    agent of another cluster (pairs i, j with gaps gap_m), or to its horizon_m (n,) for
+    """B_i of :meth:`FormationController._advance`: :func:`guard_bound` of agent i's least
+    gap to an agent of another cluster (pairs i, j with gaps gap_m), or to its horizon_m (n,) for
     those it does not see: how far its points may move, in all, over a macro step."""
     budget = np.array(horizon_m, dtype=float)
     cross = label[i] != label[j]
     scatter_min(budget, i[cross], gap_m[cross])
     scatter_min(budget, j[cross], gap_m[cross])
-    return guard_fraction * np.maximum(budget, 0.0) / 2
+    return guard_bound(budget, guard_fraction)
+
+
+def guard_bound(gap_m, guard_fraction) -> np.ndarray:
+    """How far an agent's points may move against a gap g: min(f g, g - GUARD_FLOOR_M) / 2,
+    at least 0 (the module docstring's b_i)."""
+    gap = np.asarray(gap_m, dtype=float)
+    return np.maximum(np.minimum(guard_fraction * gap, gap - GUARD_FLOOR_M), 0.0) / 2
 
 
 def _repulsion_slope(d, k, a, b, p):

@@ -86,12 +86,39 @@ def arc_motion(q: np.ndarray, distance_m, curvature_1pm, wheelbase_m) -> np.ndar
     return out
 
 
-def nearest_twist(u, heading_rad, wheelbase_m, max_curvature_1pm, heading_weight_m, reverse):
+# nearest_twist's hysteresis: the kept gear's least share of the best twist's saving, and
+# the least gap at which a gear is kept at all (the caller's, FormationController._car_twist)
+KEEP_GEAR_SHARE = 0.05
+KEEP_GEAR_GAP_M = 0.1
+
+
+def nearest_twist(
+    u,
+    heading_rad,
+    wheelbase_m,
+    max_curvature_1pm,
+    heading_weight_m,
+    reverse,
+    keep_gear=None,
+    push=None,
+):
     """The car-like twist nearest the commanded one (the module docstring's problem).
 
     u: (n, 3) the paper's command [49] for the centre (u_x, u_y, u_phi). Returns the rear
     axle's signed speed v (n,) and the curvature kappa (n,) with |kappa| <= max_curvature_1pm
     (kappa is 0 where v is 0). ``reverse`` (n,) bool: may the agent drive backwards.
+    ``keep_gear`` (n,) of +1, -1 or 0 (none): a hysteresis. A car keeps driving that way
+    while the nearest twist that way saves at least KEEP_GEAR_SHARE of what the best twist
+    saves (of the cost of standing still) and, where ``push`` (n, 3) is given (the collision
+    and obstacle potentials' push, -grad V), does not drive against the push (first order:
+    push . twist >= 0); otherwise the other way is taken as without it. Why: near a standoff
+    (a neighbour's push against the goal term along the heading) the two ways cost about the
+    same and the choice flipped back and forth, each flip a gear change stood out; the cars
+    stood while their slots ran on (tests/test_vehicle.py). Without the share, a car pushed
+    hard across its heading kept creeping the old way, its corner closing on the neighbour
+    to a touch. Within KEEP_GEAR_GAP_M of contact the caller keeps no gear (the first order
+    is no guide there: two cars side by side, pushed apart, closed to a touch with the
+    share and the push test both kept).
     """
     u = np.asarray(u, dtype=float)
     c, s = np.cos(heading_rad), np.sin(heading_rad)
@@ -134,6 +161,25 @@ def nearest_twist(u, heading_rad, wheelbase_m, max_curvature_1pm, heading_weight
             col += 1
     ok[:, 5] = True  # standing still
     j = np.where(ok, cost(cand_v, cand_v * cand_k), np.inf)
+    if keep_gear is not None:
+        gear = np.broadcast_to(np.asarray(keep_gear, dtype=float), (n,))
+        same = np.sign(cand_v) == gear[:, None]
+        j_same = np.where(same, j, np.inf)
+        kept = np.argmin(j_same, axis=1)
+        gain_kept = j[:, 5] - j_same[np.arange(n), kept]
+        gain_best = j[:, 5] - np.min(j, axis=1)
+        keep = (gain_kept > 0) & (gain_kept >= KEEP_GEAR_SHARE * gain_best)
+        if push is not None:
+            push = np.asarray(push, dtype=float)
+            vk, kk = cand_v[np.arange(n), kept], cand_k[np.arange(n), kept]
+            om = vk * kk
+            along_push = (
+                push[:, 0] * (vk * c - om * lev * s)
+                + push[:, 1] * (vk * s + om * lev * c)
+                + push[:, 2] * om
+            )
+            keep &= along_push >= 0
+        j = np.where(keep[:, None] & ~same & (cand_v != 0), np.inf, j)
     best = np.argmin(j, axis=1)
     rows = np.arange(n)
     return cand_v[rows, best], cand_k[rows, best]
