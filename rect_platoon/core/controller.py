@@ -631,11 +631,10 @@ class FormationController:
         # when stuck.
         pushed = np.any(cmd.repulse[car] != 0, axis=1) | (cmd.rho[car] == 0)
         reverse = ag.reverse[car] & ~(moving & ~pushed)
-        # Choice: a car following a moving slot keeps its gear while driving that way still
-        # does well and not against the potentials' push, unless it is within
-        # KEEP_GEAR_GAP_M of contact (vehicle.nearest_twist's keep_gear); parking (its own
-        # plan) and standing goals choose afresh at every evaluation
-        keeps = moving & (cmd.clearance_m[car] >= KEEP_GEAR_GAP_M)
+        # Choice: a car that is not parking keeps its gear while driving that way still does
+        # well and not against the potentials' push, unless it is within KEEP_GEAR_GAP_M of
+        # contact (vehicle.nearest_twist's keep_gear); a parking car follows its own plan
+        keeps = (state == 0) & (cmd.clearance_m[car] >= KEEP_GEAR_GAP_M)
         keep_gear = np.where(keeps, self._gear[car], 0.0)
         v, kappa = nearest_twist(
             u,
