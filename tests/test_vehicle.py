@@ -237,8 +237,8 @@ def test_a_car_following_a_moving_slot_keeps_its_gear_and_the_circle_forms(tmp_p
 def test_cars_far_from_their_standing_slots_keep_their_gear_and_the_lattice_forms(tmp_path):
     # seed 3 of the bicycle lattice (0.05 s) formed at 26.3 s: its last car stood yielding
     # in the middle from 3 to 12 s. With the cars that are not parking keeping their gear
-    # (as those following moving slots do) it forms at 7.85 s; over the 20 seeds the cars
-    # spent 145 agent-seconds escaping and 44 yielding, against 218 and 111.
+    # (as those following moving slots do) it forms at 8.0 s; over the 20 seeds the cars
+    # spent 161 agent-seconds escaping and 50 yielding, against 218 and 111.
     raw = tomllib.loads((SCENARIOS / "paper_lattice.toml").read_text())
     raw["agents"]["model"] = "bicycle"
     sc = build(raw, "paper_lattice-bicycle").with_overrides(seed=3, step_s=0.05, duration_s=12.0)

@@ -631,10 +631,12 @@ class FormationController:
         # when stuck.
         pushed = np.any(cmd.repulse[car] != 0, axis=1) | (cmd.rho[car] == 0)
         reverse = ag.reverse[car] & ~(moving & ~pushed)
-        # Choice: a car that is not parking keeps its gear while driving that way still does
-        # well and not against the potentials' push, unless it is within KEEP_GEAR_GAP_M of
-        # contact (vehicle.nearest_twist's keep_gear); a parking car follows its own plan
-        keeps = (state == 0) & (cmd.clearance_m[car] >= KEEP_GEAR_GAP_M)
+        # Choice: a car tracking its slot and not parking keeps its gear while driving that way
+        # still does well and not against the potentials' push, unless it is within
+        # KEEP_GEAR_GAP_M of contact (vehicle.nearest_twist's keep_gear); a parking car
+        # follows its own plan, an escaping one chooses afresh (keeping it there too slowed
+        # the line past its obstacles from 54.55 / 46.25 s to 60.65 / 60.5 s)
+        keeps = (state == 0) & cmd.tracking[car] & (cmd.clearance_m[car] >= KEEP_GEAR_GAP_M)
         keep_gear = np.where(keeps, self._gear[car], 0.0)
         v, kappa = nearest_twist(
             u,
