@@ -226,12 +226,17 @@ def test_a_car_following_a_moving_slot_keeps_its_gear_and_the_circle_forms(tmp_p
     # stuck, escaped to escape points standing still while their slots ran on at 10 m/s,
     # and the jam went round the circle: seed 21 formed at 27.2 s (seed 0 at 38.9 s).
     # Keeping the gear: 10.0 s (17.7 s).
-    raw = tomllib.loads((SCENARIOS / "paper_circle.toml").read_text())
+    assert _bicycle_run("paper_circle", 21, 15.0, tmp_path)["formation_time_s"] is not None
+
+
+def _bicycle_run(name, seed, duration_s, tmp_path):
+    """A paper scenario file with bicycle agents at 0.05 s, checked for overlaps: its summary."""
+    raw = tomllib.loads((SCENARIOS / f"{name}.toml").read_text())
     raw["agents"]["model"] = "bicycle"
-    sc = build(raw, "paper_circle-bicycle").with_overrides(seed=21, step_s=0.05, duration_s=15.0)
+    sc = build(raw, f"{name}-bicycle").with_overrides(seed=seed, step_s=0.05, duration_s=duration_s)
     summary = run(sc, tmp_path).summary
     assert min_gaps(tmp_path)[0] > 0
-    assert summary["formation_time_s"] is not None
+    return summary
 
 
 def test_cars_far_from_their_standing_slots_keep_their_gear_and_the_lattice_forms(tmp_path):
@@ -239,12 +244,7 @@ def test_cars_far_from_their_standing_slots_keep_their_gear_and_the_lattice_form
     # in the middle from 3 to 12 s. With the cars that are not parking keeping their gear
     # (as those following moving slots do) it forms at 8.0 s; over the 20 seeds the cars
     # spent 161 agent-seconds escaping and 50 yielding, against 218 and 111.
-    raw = tomllib.loads((SCENARIOS / "paper_lattice.toml").read_text())
-    raw["agents"]["model"] = "bicycle"
-    sc = build(raw, "paper_lattice-bicycle").with_overrides(seed=3, step_s=0.05, duration_s=12.0)
-    summary = run(sc, tmp_path).summary
-    assert min_gaps(tmp_path)[0] > 0
-    assert summary["formation_time_s"] is not None
+    assert _bicycle_run("paper_lattice", 3, 12.0, tmp_path)["formation_time_s"] is not None
 
 
 def test_limited_speed_keeps_every_limit():

@@ -117,8 +117,8 @@ def nearest_twist(
     stood while their slots ran on (tests/test_vehicle.py). Without the share, a car pushed
     hard across its heading kept creeping the old way, its corner closing on the neighbour
     to a touch. Within KEEP_GEAR_GAP_M of contact the caller keeps no gear (the first order
-    is no guide there: two cars side by side, pushed apart, closed to a touch with the
-    share and the push test both kept).
+    is no guide there: three cars in a knot closed to a touch with the share and the push
+    test both kept; the push test holds for the sum of the pushes, not for each).
     """
     u = np.asarray(u, dtype=float)
     c, s = np.cos(heading_rad), np.sin(heading_rad)
