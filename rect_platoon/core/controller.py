@@ -636,8 +636,10 @@ class FormationController:
         # KEEP_GEAR_GAP_M of contact (vehicle.nearest_twist's keep_gear); a parking car
         # follows its own plan, an escaping one chooses afresh (keeping it there too slowed
         # the line past its obstacles from 54.55 / 46.25 s to 60.65 / 60.5 s)
-        keeps = (state == 0) & cmd.tracking[car] & (cmd.clearance_m[car] >= KEEP_GEAR_GAP_M)
-        keep_gear = np.where(keeps, self._gear[car], 0.0)
+        # (a car that may not reverse now has no other way to keep out of)
+        keeps = (state == 0) & cmd.tracking[car] & reverse
+        keeps &= cmd.clearance_m[car] >= KEEP_GEAR_GAP_M
+        keep_gear = np.where(keeps, self._gear[car], 0.0) if keeps.any() else None
         v, kappa = nearest_twist(
             u,
             q[car, 2],

@@ -161,17 +161,18 @@ def nearest_twist(
             col += 1
     ok[:, 5] = True  # standing still
     j = np.where(ok, cost(cand_v, cand_v * cand_k), np.inf)
+    rows = np.arange(n)
     if keep_gear is not None:
         gear = np.broadcast_to(np.asarray(keep_gear, dtype=float), (n,))
         same = np.sign(cand_v) == gear[:, None]
         j_same = np.where(same, j, np.inf)
         kept = np.argmin(j_same, axis=1)
-        gain_kept = j[:, 5] - j_same[np.arange(n), kept]
+        gain_kept = j[:, 5] - j_same[rows, kept]
         gain_best = j[:, 5] - np.min(j, axis=1)
         keep = (gain_kept > 0) & (gain_kept >= KEEP_GEAR_SHARE * gain_best)
         if push is not None:
             push = np.asarray(push, dtype=float)
-            vk, kk = cand_v[np.arange(n), kept], cand_k[np.arange(n), kept]
+            vk, kk = cand_v[rows, kept], cand_k[rows, kept]
             om = vk * kk
             along_push = (
                 push[:, 0] * (vk * c - om * lev * s)
@@ -181,7 +182,6 @@ def nearest_twist(
             keep &= along_push >= 0
         j = np.where(keep[:, None] & ~same & (cand_v != 0), np.inf, j)
     best = np.argmin(j, axis=1)
-    rows = np.arange(n)
     return cand_v[rows, best], cand_k[rows, best]
 
 
