@@ -73,7 +73,6 @@ def main() -> int:
         formats.append("parquet")
     try:  # the recorder imports Arrow when it first records: not a step's cost
         import pyarrow.compute  # noqa: F401
-        import pyarrow.csv  # noqa: F401
         import pyarrow.parquet  # noqa: F401
     except ImportError:
         pass

@@ -14,18 +14,25 @@ trajectories.csv: time_s, agent_id, x_m, y_m, heading_rad, length_m, width_m,
 obstacles.csv: time_s, obstacle_id, kind (rect or circle), x_m, y_m, heading_rad, length_m,
     width_m, radius_m (empty where the kind has none), source.
 
-Numbers are rounded to 9 decimals (as Python's ``round``) and written as the shortest text
-that reads back as that double; non-finite values are empty cells (nulls in Parquet). Each
-step's rows are formatted at once by Arrow (its CSV writer; its Parquet writer).
+Numbers are rounded to 9 decimals (as Python's ``round``) and written in decimal notation
+with at most 9 decimals and no trailing zeros (3.0, 0.00000015, -0.0): below 10^6 in
+magnitude that is the shortest decimal that reads back as the same double; from 10^6 on (16
+and more significant digits) a number is written as Python's ``repr`` writes it (1e+16).
+Non-finite values are empty cells (nulls in Parquet). A text cell is quoted only when it holds
+a comma, a quote or a line end (RFC 4180). Each step's rows are formatted at once: the CSV by
+one compiled loop over the step's cells (:func:`_csv_rows`), Parquet by Arrow.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import time
 from pathlib import Path
 
 import numpy as np
+
+from .core.kernels import HAVE_NUMBA
 
 TRAJECTORY_COLUMNS = (
     "time_s",
@@ -98,19 +105,154 @@ def round9(values) -> np.ndarray:
     return out.reshape(shape)
 
 
-def _step_table(columns, numbers, texts: dict, as_text: bool):
+# CSV cells: numbers below this magnitude are written in fixed notation by _csv_rows (at most
+# 6 + 9 digits: the shortest decimal of the double); from it on by Python's repr
+_CSV_FIXED_LIMIT = 1e6
+_COMMA, _NEWLINE, _MINUS, _DOT, _ZERO = 44, 10, 45, 46, 48
+
+
+def _write_fixed(v, out, p):
+    """A round9'd value v (finite, |v| < 1e6) in decimal notation at out[p:]: its sign (-0.0
+    keeps it), the integer digits, ".", the decimals without trailing zeros (at least one).
+    v is the double nearest k 10^-9 for the integer k = |v| 10^9 (below 2^53: exact), so the
+    text k 10^-9 reads back as v; with at most 15 significant digits, no shorter decimal
+    does (two decimals of 15 digits or fewer are never the same double). Returns the end."""
+    if math.copysign(1.0, v) < 0:
+        out[p] = _MINUS
+        p += 1
+    k = int(abs(v) * 1e9 + 0.5)  # the product is within 1e-6 of the integer k
+    whole, frac = k // 1000000000, k % 1000000000
+    digits = 1
+    t = whole // 10
+    while t > 0:
+        digits += 1
+        t //= 10
+    for d in range(digits - 1, -1, -1):
+        out[p + d] = _ZERO + whole % 10
+        whole //= 10
+    p += digits
+    out[p] = _DOT
+    p += 1
+    if frac == 0:
+        out[p] = _ZERO
+        return p + 1
+    digits = 9
+    while frac % 10 == 0:
+        frac //= 10
+        digits -= 1
+    for d in range(digits - 1, -1, -1):
+        out[p + d] = _ZERO + frac % 10
+        frac //= 10
+    return p + digits
+
+
+def _csv_rows(values, is_text, index, text_data, text_start, text_end, big_cell, big_data,
+              big_start, out):  # fmt: skip
+    """One step's CSV rows into ``out`` (uint8, large enough); returns the bytes written.
+
+    Column c of ncols is numeric (``index[c]`` its row of ``values`` (C, n), round9'd) or,
+    where ``is_text[c]``, text: row i's cell is text_data[text_start[t, i]:text_end[t, i]]
+    with t = ``index[c]`` (escaped already). Numeric cells listed in ``big_cell`` (row-major
+    cell numbers i * ncols + c, ascending) are written as big_data[big_start[b]:big_start[b +
+    1]]; other finite ones by _write_fixed; non-finite ones are empty."""
+    n = values.shape[1]
+    ncols = is_text.shape[0]
+    p = 0
+    b = 0
+    for i in range(n):
+        for c in range(ncols):
+            if is_text[c]:
+                t = index[c]
+                for q in range(text_start[t, i], text_end[t, i]):
+                    out[p] = text_data[q]
+                    p += 1
+            elif b < big_cell.shape[0] and big_cell[b] == i * ncols + c:
+                for q in range(big_start[b], big_start[b + 1]):
+                    out[p] = big_data[q]
+                    p += 1
+                b += 1
+            else:
+                v = values[index[c], i]
+                if abs(v) < _CSV_FIXED_LIMIT:  # finite (NaN and inf fail it) and small
+                    p = _write_fixed(v, out, p)
+            out[p] = _COMMA if c < ncols - 1 else _NEWLINE
+            p += 1
+    return p
+
+
+if HAVE_NUMBA:
+    import numba
+
+    _write_fixed = numba.njit(cache=True, nogil=True)(_write_fixed)
+    _csv_rows = numba.njit(cache=True, nogil=True)(_csv_rows)
+
+
+class _CsvText:
+    """A text column for _csv_rows: the cells' escaped bytes, row i's cell data[start[i]:
+    end[i]] (rows may share bytes: a mode is stored once)."""
+
+    def __init__(self, data: bytes, start, end):
+        self.data, self.start, self.end = data, start, end
+
+    @classmethod
+    def of(cls, values):
+        """The column of str values, each quoted where it must be."""
+        data = [_csv_field(str(v)).encode() for v in values]
+        end = np.cumsum([len(d) for d in data], dtype=np.int64)
+        return cls(b"".join(data), end - np.array([len(d) for d in data], dtype=np.int64), end)
+
+
+def _csv_field(text: str) -> str:
+    """A text cell as CSV writes it: bare, or quoted (quotes doubled) where it holds a comma,
+    a quote or a line end."""
+    if any(c in text for c in ',"\r\n'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
+
+
+def _csv_block(columns, numbers, texts: dict) -> bytes:
+    """One step's rows as CSV text: ``numbers`` (C, n) are the numeric columns in the
+    schema's order, ``texts`` the text columns by name (_CsvText)."""
+    c, n = numbers.shape
+    values = round9(numbers)
+    big = np.abs(values) >= _CSV_FIXED_LIMIT
+    big &= np.isfinite(values)
+    is_text = np.array([name in texts for name in columns])
+    index = np.cumsum(~is_text) - 1  # a numeric column's row in values
+    names = [name for name in columns if name in texts]
+    index[is_text] = np.arange(len(names))
+    parts = [texts[name] for name in names]
+    offsets = np.cumsum([0] + [len(t.data) for t in parts[:-1]], dtype=np.int64)
+    text_start = np.array([t.start + o for t, o in zip(parts, offsets)], np.int64).reshape(-1, n)
+    text_end = np.array([t.end + o for t, o in zip(parts, offsets)], np.int64).reshape(-1, n)
+    text_data = np.frombuffer(b"".join(t.data for t in parts) or b" ", dtype=np.uint8)
+    big_cell = np.zeros(0, dtype=np.int64)
+    big_data, big_start = np.zeros(1, dtype=np.uint8), np.zeros(1, dtype=np.int64)
+    if big.any():  # 1000 km from the origin and more: rare, Python's repr
+        row, i = np.nonzero(big)
+        col = np.flatnonzero(~is_text)[row]
+        order = np.argsort(i * len(columns) + col)
+        big_cell = (i * len(columns) + col)[order]
+        reprs = [repr(v).encode() for v in values[row[order], i[order]].tolist()]
+        big_data = np.frombuffer(b"".join(reprs), dtype=np.uint8)
+        big_start = np.cumsum([0] + [len(r) for r in reprs], dtype=np.int64)
+    size = n * (18 * c + len(columns)) + int((text_end - text_start).sum()) + len(big_data)
+    out = np.empty(size, dtype=np.uint8)
+    end = _csv_rows(values, is_text, index, text_data, text_start, text_end, big_cell,
+                    big_data, big_start, out)  # fmt: skip
+    return out[:end].tobytes()
+
+
+def _step_table(columns, numbers, texts: dict):
     """One step's rows as an Arrow table: ``numbers`` (C, n) are the numeric columns in the
-    schema's order, ``texts`` the text columns by name. The numbers are rounded and converted
-    as one block (a few Arrow calls a step, whatever C): float64 with nulls where not finite,
-    or (``as_text``, for the CSV) their text."""
+    schema's order, ``texts`` the text columns by name (Arrow arrays). The numbers are rounded
+    and converted as one block (a few Arrow calls a step, whatever C): float64, null where not
+    finite."""
     import pyarrow as pa
 
     c, n = numbers.shape
     flat = round9(numbers).reshape(-1)
-    finite = np.isfinite(flat)
-    block = _arrow(flat, finite)
-    if as_text:
-        block = _csv_text(block, flat)
+    block = _arrow(flat, np.isfinite(flat))
     parts = iter([block.slice(k * n, n) for k in range(c)])
     return pa.Table.from_arrays(
         [texts[name] if name in texts else next(parts) for name in columns], names=list(columns)
@@ -120,15 +262,33 @@ def _step_table(columns, numbers, texts: dict, as_text: bool):
 _MODES = ("tracking", "escaping", "yielding")
 
 
-def _modes(mode):
-    """The mode column; the controller's three modes are looked up rather than converted."""
+def _mode_index(mode):
+    """Each mode's place in _MODES, or None when a mode is not one of them."""
     mode = np.asarray(mode)
     index = np.full(mode.shape, -1)
     for k, m in enumerate(_MODES):
         index[mode == m] = k
-    if (index < 0).any():
-        return _texts(mode.tolist())
+    return None if (index < 0).any() else index
+
+
+def _modes(mode):
+    """The mode column (Arrow); the controller's three modes are looked up, not converted."""
+    index = _mode_index(mode)
+    if index is None:
+        return _texts(np.asarray(mode).tolist())
     return _texts(_MODES).take(_arrow(index.astype(np.int64)))
+
+
+_CSV_MODES = tuple(np.cumsum([0] + [len(m) for m in _MODES], dtype=np.int64))
+
+
+def _csv_modes(mode):
+    """The mode column (CSV): the three modes' bytes once, each row pointing at its own."""
+    index = _mode_index(mode)
+    if index is None:
+        return _CsvText.of(np.asarray(mode).tolist())
+    start = np.asarray(_CSV_MODES, dtype=np.int64)
+    return _CsvText("".join(_MODES).encode(), start[index], start[index + 1])
 
 
 # Arrow arrays are made from their buffers: pa.array imports pandas the first time it is
@@ -157,50 +317,22 @@ def _texts(values):
     return pa.Array.from_buffers(pa.string(), len(data), buffers)
 
 
-def _csv_text(column, v):
-    """A float column (values ``v``) as CSV text: Arrow's shortest round-trip form, with ".0"
-    on whole numbers (Arrow writes 3.0 as "3", which a CSV reader would take for an integer
-    column); nulls stay null (empty cells)."""
-    import pyarrow as pa
-    import pyarrow.compute as pc
-
-    text = pc.cast(column, pa.string())
-    with np.errstate(invalid="ignore"):
-        whole = (v == np.floor(v)) & (np.abs(v) < 1e16)  # from 1e16 on Arrow writes 1e+16
-    if whole.any():  # only those cells are joined to ".0" (sizes, often: a few columns)
-        where = np.flatnonzero(whole)
-        dot0, empty = _texts([".0", ""])  # Arrow scalars: a str would import pandas
-        fixed = pc.binary_join_element_wise(text.take(_arrow(where)), dot0, empty)
-        text = pc.replace_with_mask(text, _arrow(whole), fixed)
-    return text
-
-
-def _csv_safe(texts) -> bool:
-    """No delimiter, quote or line end in any of the texts: they need no quotes."""
-    return not any(c in t for t in texts for c in ',"\r\n')
-
-
 class _CsvSink:
-    """A CSV file: the header, then each table appended in bulk by Arrow's CSV writer and
-    flushed, so that what was recorded is on disk step by step. Lines end in "\\n"."""
-
-    as_text = True  # the numbers arrive as their text
+    """A CSV file: the header, then each step's rows (their text made by _csv_block) appended
+    in one write and flushed, so that what was recorded is on disk step by step. Lines end in
+    "\\n"."""
 
     def __init__(self, path: Path, columns):
         self.f = open(path, "wb")
         self.f.write((",".join(columns) + "\n").encode())
         self.f.flush()
 
-    def write(self, table, quote: bool) -> None:
-        import pyarrow.csv as pacsv
+    text = staticmethod(_CsvText.of)
+    modes = staticmethod(_csv_modes)
 
-        if table.num_rows:
-            # quoting_style "needed" quotes every text cell (Arrow's way); only ids with a
-            # comma, quote or line end need quotes, so the cells are left bare otherwise
-            opts = pacsv.WriteOptions(
-                include_header=False, quoting_style="needed" if quote else "none"
-            )
-            pacsv.write_csv(table, self.f, opts)
+    def write(self, columns, numbers, texts: dict) -> None:
+        if numbers.shape[1]:
+            self.f.write(_csv_block(columns, numbers, texts))
             self.f.flush()
 
     def close(self) -> None:
@@ -220,7 +352,8 @@ class _ParquetSink:
     loses the steps recorded since the last part: at most about one second of wall time.
     """
 
-    as_text = False
+    text = staticmethod(_texts)
+    modes = staticmethod(_modes)
 
     def __init__(self, path: Path, schema):
         self.dir = path
@@ -232,10 +365,10 @@ class _ParquetSink:
         self.parts = 0
         self.last = time.monotonic()
 
-    def write(self, table, quote: bool = False) -> None:
-        if table.num_rows:
-            self.tables.append(table)
-            self.rows += table.num_rows
+    def write(self, columns, numbers, texts: dict) -> None:
+        if numbers.shape[1]:
+            self.tables.append(_step_table(columns, numbers, texts))
+            self.rows += numbers.shape[1]
         if self.rows >= PARQUET_PART_ROWS or time.monotonic() - self.last >= PARQUET_PART_WALL_S:
             self.flush()
 
@@ -314,18 +447,16 @@ class Recorder:
         else:
             self._traj = _ParquetSink(self.out_dir / "trajectories.parquet", self._traj_schema)
             self._obs = _ParquetSink(self.out_dir / "obstacles.parquet", self._obs_schema)
-        self._ids_key: list | None = None  # the last step's ids, their column, quoting
+        self._ids_key: list | None = None  # the last step's ids and their column
         self._ids_col = None
-        self._ids_quote = False
 
     def _ids(self, ids):
-        """The id column and whether it needs quotes, made again only when the ids change."""
+        """The id column, made again only when the ids change."""
         ids = ids if isinstance(ids, list) else list(ids)
         if ids != self._ids_key:
             self._ids_key = list(ids)
-            self._ids_col = _texts(ids)
-            self._ids_quote = not _csv_safe(ids)
-        return self._ids_col, self._ids_quote
+            self._ids_col = self._traj.text(ids)
+        return self._ids_col
 
     def record(
         self,
@@ -345,25 +476,24 @@ class Recorder:
         go; default the ids given at construction), and one per obstacle."""
         ids = self.agent_ids if agent_ids is None else agent_ids
         n = len(ids)
-        id_col, quote = self._ids(ids)
         # the numeric columns in the schema's order: time, pose, size, q_id, q_if, gaps
         numbers = np.empty((14, n))
         numbers[0] = t
         for k, a in enumerate((q, q_ref, q_form)):
             numbers[[1, 2, 3, 6, 7, 8, 9, 10, 11][3 * k : 3 * k + 3]] = np.reshape(a, (n, 3)).T
         numbers[4], numbers[5], numbers[12], numbers[13] = length, width, agent_gap, obstacle_gap
-        texts = {"agent_id": id_col, "mode": _modes(mode)}
-        traj = _step_table(TRAJECTORY_COLUMNS, numbers, texts, self._traj.as_text)
+        texts = {"agent_id": self._ids(ids), "mode": self._traj.modes(mode)}
         # one write per file and step: an interrupt lands between steps, not mid-step
-        self._traj.write(traj, quote)
-        self._obs.write(*self._obstacle_table(t, obstacles))
+        self._traj.write(TRAJECTORY_COLUMNS, numbers, texts)
+        self._obstacle_rows(t, obstacles)
 
-    def _obstacle_table(self, t, obstacles):
+    def _obstacle_rows(self, t, obstacles):
         r = np.asarray(obstacles.rects, dtype=float).reshape(-1, 5)
         c = np.asarray(obstacles.circles, dtype=float).reshape(-1, 3)
         m, k = len(r), len(c)
-        if m + k == 0:
-            return self._obs_schema.empty_table(), False
+        if m + k == 0:  # nothing to write; a Parquet sink may still be due a part
+            self._obs.write(OBSTACLE_COLUMNS, np.empty((len(OBSTACLE_COLUMNS) - 3, 0)), {})
+            return
         # rects, then circles: x, y, heading, length, width, radius (NaN where none)
         values = np.full((m + k, 6), np.nan)
         values[:m, :5] = r
@@ -375,13 +505,9 @@ class Recorder:
         ]
         numbers = np.column_stack([np.full(m + k, t), values]).T
         names = {"obstacle_id": texts[0], "kind": texts[1], "source": texts[2]}
-        table = _step_table(
-            OBSTACLE_COLUMNS,
-            numbers,
-            {name: _texts(v) for name, v in names.items()},
-            self._obs.as_text,
+        self._obs.write(
+            OBSTACLE_COLUMNS, numbers, {name: self._obs.text(v) for name, v in names.items()}
         )
-        return table, not (_csv_safe(texts[0]) and _csv_safe(texts[2]))
 
     def record_command(self, t, q, agents, cmd, obstacles, agent_ids=None) -> None:
         """:meth:`record` of a controller's Command at (t, q): references, modes and gaps."""

@@ -104,6 +104,61 @@ def test_csv_cells_are_the_rounded_values_and_empty_where_not_finite(tmp_path):
     assert obs[1][8] == "" and obs[1][9] == "sumo:parked"
 
 
+def _cell_texts(values, compiled: bool) -> list[str]:
+    """The CSV text of each value, one numeric column (the recorder's formatter, its compiled
+    or its plain-Python loop)."""
+    if not compiled:  # the same loop run as Python (what runs where numba is missing)
+        patch = pytest.MonkeyPatch()
+        patch.setattr(recording, "_csv_rows", recording._csv_rows.py_func)
+        patch.setattr(recording, "_write_fixed", recording._write_fixed.py_func)
+    try:
+        text = recording._csv_block(("v",), np.asarray(values, float)[None, :], {})
+    finally:
+        if not compiled:
+            patch.undo()
+    return text.decode().split("\n")[:-1]
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_a_csv_number_is_the_shortest_decimal_of_the_rounded_value(compiled):
+    if compiled and not recording.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(11)
+    scales = (1e-9, 3e-8, 1e-6, 1e-3, 1.0, 300.0, 1e4, 999999.0, 1e6, 4e6, 1e9, 1e17)
+    values = [rng.uniform(-s, s, 3000 if compiled else 200) for s in scales]
+    values.append(np.array([k / 2.0**j for k in range(-300, 300) for j in (28, 30, 31)]))
+    edge = [0.0, -0.0, 3.0, -2.0, 1e-9, -1e-9, 4e-10, 5e-10, 6e-10, -1e-10, 0.1, 0.5]
+    edge += [999999.9999999994, 999999.999999999, 1e6, -1e6, 123456.000000001, 5e-324, 1e300]
+    values.append(np.array(edge + [np.nan, np.inf, -np.inf]))
+    x = np.concatenate(values)
+    texts = _cell_texts(x, compiled)
+    assert len(texts) == len(x)
+    for v, text in zip(x.tolist(), texts):
+        if not np.isfinite(v):
+            assert text == "", (v, text)
+            continue
+        r = round(v, 9)
+        back = float(text)
+        assert back == r and np.signbit(back) == np.signbit(r), (v, text)
+        if abs(r) < 1e6:  # the shortest positional decimal, ".0" on whole numbers (Dragon4)
+            assert text == np.format_float_positional(r, unique=True, trim="0"), (v, text)
+        else:
+            assert text == repr(r), (v, text)
+
+
+def test_csv_text_cells_are_quoted_only_where_needed(tmp_path):
+    ids = ["plain", "a,b", 'say "hi"', "line\nend", "", "ünï"]
+    rec = Recorder(tmp_path, ids)
+    _record_steps(rec, 1, ids=ids)
+    rec.close()
+    lines = (tmp_path / "trajectories.csv").read_bytes().decode().split("\n")
+    assert lines[1].startswith("0.0,plain,") and lines[2].startswith('0.0,"a,b",')
+    assert lines[3].startswith('0.0,"say ""hi""",') and lines[4].startswith('0.0,"line')
+    with open(tmp_path / "trajectories.csv", newline="", encoding="utf-8") as f:
+        table = list(csv.reader(f))
+    assert [row[1] for row in table[1:]] == ids
+
+
 def test_csv_and_parquet_hold_the_same_rows(tmp_path):
     recs = [
         Recorder(tmp_path / f, [f"v{k}" for k in range(6)], format=f) for f in ("csv", "parquet")
