@@ -111,46 +111,72 @@ _CSV_FIXED_LIMIT = 1e6
 _COMMA, _NEWLINE, _MINUS, _DOT, _ZERO = 44, 10, 45, 46, 48
 
 
-def _write_fixed(v, out, p):
-    """A round9'd value v (finite, |v| < 1e6) in decimal notation at out[p:]: its sign (-0.0
-    keeps it), the integer digits, ".", the decimals without trailing zeros (at least one).
-    v is the double nearest k 10^-9 for the integer k = |v| 10^9 (below 2^53: exact), so the
-    text k 10^-9 reads back as v; with at most 15 significant digits, no shorter decimal
+_PAIRS = np.frombuffer("".join(f"{k:02d}" for k in range(100)).encode(), dtype=np.uint8)
+
+
+def _nines(x):
+    """The integer k = round(|x| 10^9) (ties to even) of a finite x with |x| < 1e6, exactly
+    as round9 finds it (the product's error recovered by Dekker's two-product)."""
+    x = abs(x)
+    p = x * 1e9
+    xh = x * _SPLIT - (x * _SPLIT - x)
+    xl = x - xh
+    e = ((xh * _E9_HI - p) + xh * _E9_LO + xl * _E9_HI) + xl * _E9_LO
+    k = np.rint(p)
+    d = p - k
+    if d == 0.5 and e > 0:
+        k += 1.0
+    elif d == -0.5 and e < 0:
+        k -= 1.0
+    return np.int64(k)
+
+
+def _write_fixed(x, out, p, pairs):
+    """round(x, 9) of a finite x with |x| < 1e6 in decimal notation at out[p:]: its sign (a
+    negative x that rounds to 0 gives -0.0, as Python's round does), the integer digits, ".",
+    the decimals without trailing zeros (at least one); ``pairs`` are the texts 00-99. The
+    rounded value is the double nearest k 10^-9 (k = |x| 10^9 rounded; below 2^53: exact), so
+    the text k 10^-9 reads back as it; with at most 15 significant digits no shorter decimal
     does (two decimals of 15 digits or fewer are never the same double). Returns the end."""
-    if math.copysign(1.0, v) < 0:
+    if math.copysign(1.0, x) < 0:
         out[p] = _MINUS
         p += 1
-    k = int(abs(v) * 1e9 + 0.5)  # the product is within 1e-6 of the integer k
+    k = _nines(x)
     whole, frac = k // 1000000000, k % 1000000000
     digits = 1
     t = whole // 10
     while t > 0:
         digits += 1
         t //= 10
-    for d in range(digits - 1, -1, -1):
-        out[p + d] = _ZERO + whole % 10
-        whole //= 10
+    e = p + digits
+    while whole >= 10:  # two digits at a time, from the right
+        r = whole % 100
+        whole //= 100
+        e -= 2
+        out[e], out[e + 1] = pairs[2 * r], pairs[2 * r + 1]
+    if e > p:
+        out[p] = _ZERO + whole
     p += digits
     out[p] = _DOT
-    p += 1
     if frac == 0:
-        out[p] = _ZERO
-        return p + 1
-    digits = 9
-    while frac % 10 == 0:
-        frac //= 10
-        digits -= 1
-    for d in range(digits - 1, -1, -1):
-        out[p + d] = _ZERO + frac % 10
-        frac //= 10
-    return p + digits
+        out[p + 1] = _ZERO
+        return p + 2
+    for d in range(8, 0, -2):  # the nine decimals, then the trailing zeros dropped
+        r = frac % 100
+        frac //= 100
+        out[p + d], out[p + d + 1] = pairs[2 * r], pairs[2 * r + 1]
+    out[p + 1] = _ZERO + frac
+    e = p + 9
+    while out[e] == _ZERO:
+        e -= 1
+    return e + 1
 
 
 def _csv_rows(values, is_text, index, text_data, text_start, text_end, big_cell, big_data,
-              big_start, out):  # fmt: skip
+              big_start, pairs, out):  # fmt: skip
     """One step's CSV rows into ``out`` (uint8, large enough); returns the bytes written.
 
-    Column c of ncols is numeric (``index[c]`` its row of ``values`` (C, n), round9'd) or,
+    Column c of ncols is numeric (``index[c]`` its row of ``values`` (C, n)) or,
     where ``is_text[c]``, text: row i's cell is text_data[text_start[t, i]:text_end[t, i]]
     with t = ``index[c]`` (escaped already). Numeric cells listed in ``big_cell`` (row-major
     cell numbers i * ncols + c, ascending) are written as big_data[big_start[b]:big_start[b +
@@ -174,7 +200,7 @@ def _csv_rows(values, is_text, index, text_data, text_start, text_end, big_cell,
             else:
                 v = values[index[c], i]
                 if abs(v) < _CSV_FIXED_LIMIT:  # finite (NaN and inf fail it) and small
-                    p = _write_fixed(v, out, p)
+                    p = _write_fixed(v, out, p, pairs)
             out[p] = _COMMA if c < ncols - 1 else _NEWLINE
             p += 1
     return p
@@ -183,6 +209,7 @@ def _csv_rows(values, is_text, index, text_data, text_start, text_end, big_cell,
 if HAVE_NUMBA:
     import numba
 
+    _nines = numba.njit(cache=True, nogil=True)(_nines)
     _write_fixed = numba.njit(cache=True, nogil=True)(_write_fixed)
     _csv_rows = numba.njit(cache=True, nogil=True)(_csv_rows)
 
@@ -214,7 +241,9 @@ def _csv_block(columns, numbers, texts: dict) -> bytes:
     """One step's rows as CSV text: ``numbers`` (C, n) are the numeric columns in the
     schema's order, ``texts`` the text columns by name (_CsvText)."""
     c, n = numbers.shape
-    values = round9(numbers)
+    if n == 0:
+        return b""
+    values = np.ascontiguousarray(numbers, dtype=np.float64)
     big = np.abs(values) >= _CSV_FIXED_LIMIT
     big &= np.isfinite(values)
     is_text = np.array([name in texts for name in columns])
@@ -233,13 +262,13 @@ def _csv_block(columns, numbers, texts: dict) -> bytes:
         col = np.flatnonzero(~is_text)[row]
         order = np.argsort(i * len(columns) + col)
         big_cell = (i * len(columns) + col)[order]
-        reprs = [repr(v).encode() for v in values[row[order], i[order]].tolist()]
+        reprs = [repr(round(v, 9)).encode() for v in values[row[order], i[order]].tolist()]
         big_data = np.frombuffer(b"".join(reprs), dtype=np.uint8)
         big_start = np.cumsum([0] + [len(r) for r in reprs], dtype=np.int64)
     size = n * (18 * c + len(columns)) + int((text_end - text_start).sum()) + len(big_data)
     out = np.empty(size, dtype=np.uint8)
     end = _csv_rows(values, is_text, index, text_data, text_start, text_end, big_cell,
-                    big_data, big_start, out)  # fmt: skip
+                    big_data, big_start, _PAIRS, out)  # fmt: skip
     return out[:end].tobytes()
 
 

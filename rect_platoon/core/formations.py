@@ -364,6 +364,37 @@ class PathFormation:
         given). ``ref``: the slots' reference poses at t, if the caller has them already.
         ``mask``: (obstacles, n) bool, which obstacle may block which slot (rectangles first,
         then circles; default all)."""
+        k, h = self.blocked_samples(t, rects, circles, half_width_m, lookahead_m, step_m, ref, mask)
+        rects = np.asarray(rects, dtype=float).reshape(-1, 5)
+        circles = np.asarray(circles, dtype=float).reshape(-1, 3)
+        velocity = np.concatenate([
+            np.zeros((len(rects), 2)) if rect_velocity is None else np.asarray(rect_velocity),
+            np.zeros((len(circles), 2)) if circle_velocity is None else np.asarray(circle_velocity),
+        ])  # fmt: skip
+        samples = h.shape[1]
+        first = k.min(axis=0, initial=samples)
+        speed = np.zeros(self.n)
+        if len(k):
+            who = np.argmin(k, axis=0)  # the first blocker of each slot (the lowest index on ties)
+            at = np.minimum(first, samples - 1)
+            hh = h[np.arange(self.n), at]
+            speed = velocity[who, 0] * np.cos(hh) + velocity[who, 1] * np.sin(hh)
+        return self.free_m(first, samples, step_m, lookahead_m), np.where(
+            first < samples, speed, 0.0
+        )
+
+    @staticmethod
+    def free_m(first, samples, step_m, lookahead_m):
+        """The distance to the first blocked sample ``first`` of ``samples`` (one every
+        ``step_m``): ``lookahead_m`` where none is."""
+        return np.where(first < samples, first * step_m, lookahead_m)
+
+    def blocked_samples(self, t, rects, circles, half_width_m, lookahead_m, step_m=0.5, ref=None,
+                        mask=None):  # fmt: skip
+        """Of :meth:`first_blockers`, per obstacle: (obstacles, n) the first sample of each
+        slot's lane (one every ``step_m`` ahead of its reference's arc, up to ``lookahead_m``)
+        that the obstacle blocks (the sample count where it blocks none), and (n, samples) the
+        path's heading at each sample."""
         s_slot, _ = self.arcs_m(t)
         ahead = np.arange(step_m, lookahead_m + step_m / 2, step_m)
         s = s_slot[:, None] + ahead[None, :]  # (n, m)
@@ -375,10 +406,6 @@ class PathFormation:
         fwd = np.stack([np.cos(ref[:, 2]), np.sin(ref[:, 2])], axis=-1)
         rects = np.asarray(rects, dtype=float).reshape(-1, 5)
         circles = np.asarray(circles, dtype=float).reshape(-1, 3)
-        vel = [
-            np.zeros((len(rects), 2)) if rect_velocity is None else np.asarray(rect_velocity),
-            np.zeros((len(circles), 2)) if circle_velocity is None else np.asarray(circle_velocity),
-        ]
         # every obstacle against every slot's lane samples at once: (obstacles, slots, samples)
         rect_d = point_rect(px[None], py[None], *rects.T[:, :, None, None]).dist
         circle_d = np.hypot(
@@ -388,23 +415,12 @@ class PathFormation:
             [rect_d.reshape(-1, *px.shape), (circle_d - circles[:, 2, None, None])]
         )
         centres = np.concatenate([rects[:, :2], circles[:, :2]])
-        velocity = np.concatenate(vel)
         ahead_of = ((centres[:, None, :] - ref[None, :, :2]) * fwd[None]).sum(axis=2) > 0
         blocked = (dist < half_width_m) & ahead_of[:, :, None]
         if mask is not None:
             blocked &= np.asarray(mask, dtype=bool)[:, :, None]
-        k = np.where(
-            blocked.any(axis=2), np.argmax(blocked, axis=2), len(ahead)
-        )  # (obstacles, slots)
-        first = k.min(axis=0, initial=len(ahead))
-        speed = np.zeros(len(s_slot))
-        if len(centres):
-            who = np.argmin(k, axis=0)  # the first blocker of each slot (the lowest index on ties)
-            at = np.minimum(first, len(ahead) - 1)
-            hh = h[np.arange(len(s_slot)), at]
-            speed = velocity[who, 0] * np.cos(hh) + velocity[who, 1] * np.sin(hh)
-        free = np.where(first < len(ahead), first * step_m, lookahead_m)
-        return free, np.where(first < len(ahead), speed, 0.0)
+        k = np.where(blocked.any(axis=2), np.argmax(blocked, axis=2), len(ahead))
+        return k, h
 
     def lane_line(self, s, y):
         """Points at arc lengths ``s`` of the line ``y`` to the left of the path (a slot's lane

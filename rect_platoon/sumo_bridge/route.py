@@ -665,15 +665,19 @@ class YieldingReference:
         in_lane = np.take_along_axis(d_bus, k_bus[..., None], axis=2)[..., 0] < W[None]
         # one behind that is faster overtakes: let it by; not one following in the lane
         ahead |= (bus_speed[:, None] > v[None] + 0.5) & ~in_lane
+        mask = np.zeros((len(rows), f.n), dtype=bool)
+        mask[:, slots] = ahead
+        # every rectangle's first blocked sample of every lane at once, then per horizon the
+        # first of its rectangles (first_blockers of each horizon's rectangles)
+        step = 0.5
+        first, h = f.blocked_samples(
+            t, rows, np.zeros((0, 3)), float(W.max()) / 2 + self.lane_margin_m, look, step,
+            ref=ref, mask=mask,
+        )  # fmt: skip
         out = np.full(f.n, look)
         for when in np.unique(tau):
-            k = tau == when
-            mask = np.zeros((int(k.sum()), f.n), dtype=bool)
-            mask[:, slots] = ahead[k]
-            free, _ = f.first_blockers(
-                t, rows[k], np.zeros((0, 3)), float(W.max()) / 2 + self.lane_margin_m, look,
-                ref=ref, mask=mask,
-            )  # fmt: skip
+            k = first[tau == when].min(axis=0)
+            free = f.free_m(k, h.shape[1], step, look)
             # the front (from the slot's arc) when the body is there, going on at its speed
             there = free[slots] < front_ahead + v * when + SWING_MARGIN_M
             stoppable = v**2 / (2 * dec) <= free[slots] - front_ahead
