@@ -118,6 +118,7 @@ class FormationController:
         )
         self._numba = params.kernel != "numpy"
         self._verlet = None  # (positions at the search, i, j) of the candidate pairs
+        self._verlet_among = None  # (that list, a mask, its pairs with an agent in the mask)
         self._car = agents.car
         self.speed_mps = np.zeros(agents.n)  # car-like agents' rear-axle speeds (signed)
         self._parking = np.zeros(agents.n, dtype=int)  # cars parking: 1 forwards, 2 backwards
@@ -129,15 +130,18 @@ class FormationController:
         # change there).
         self.on_substep = None
 
-    def agent_pairs(self, q):
+    def agent_pairs(self, q, among=None):
         """The pairs (i < j, in lexicographic order) where one sees the other: centres within
         R_i or R_j, with whether i sees j and j sees i. Found with a k-d tree (about
-        N log N), never over all N^2 pairs.
+        N log N), never over all N^2 pairs. ``among`` (n,) bool: only the pairs with an
+        agent among those (the same pairs, in the same order, as the rest filtered out).
 
         A Verlet list: the tree search runs with a margin (``VERLET_SKIN_M``) and is reused
         until some agent has moved half the margin since, so no pair can have come into range
         unseen; each call filters the list by the current distances. Exact, and the search
-        runs once every few steps instead of every sub-step.
+        runs once every few steps instead of every sub-step. The list's pairs with an agent
+        among ``among`` are kept while the list and the mask (the same object) are: a
+        cluster's sub-steps look at their own pairs only, not every agent's.
         """
         ag = self.agents
         xy = q[:, :2]
@@ -146,7 +150,14 @@ class FormationController:
         if v is None or np.max(np.hypot(*(xy - v[0]).T), initial=0.0) > VERLET_SKIN_M / 2:
             i, j, _ = neighbour_pairs(xy, reach + VERLET_SKIN_M)
             v = self._verlet = (xy.copy(), i, j)
-        return pairs_in_range(xy, v[1], v[2], ag.comm_range_m, self._numba)
+        i, j = v[1], v[2]
+        if among is not None:
+            kept = self._verlet_among
+            if kept is None or kept[0] is not v or kept[1] is not among:
+                mine = among[i] | among[j]
+                kept = self._verlet_among = (v, among, i[mine], j[mine])
+            i, j = kept[2], kept[3]
+        return pairs_in_range(xy, i, j, ag.comm_range_m, self._numba)
 
     def with_agents(self, agents: Agents, formation, old_of_new) -> "FormationController":
         """The controller for a changed set of agents (a co-simulation's vehicles come and go).
@@ -443,7 +454,7 @@ class FormationController:
             rows = cluster & (H - tau > 1e-12)
             if not rows.any():
                 return q, rounds
-            cmd = self._local_command(q, rows, label, cmd, tau, H, d_ref / H, obstacles)
+            cmd = self._local_command(q, rows, label, cmd, tau, H, d_ref / H, obstacles, cluster)
             speed, twist = self._speeds(q, cmd, rows, obstacles)
             bound = guard_bound(cmd.clearance_m, f)
             wants = self._wants(bound, speed, cmd)
@@ -515,20 +526,22 @@ class FormationController:
         q += dq
         return s
 
-    def _local_command(self, q, rows, label, macro: Command, tau, H, ref_rate, obstacles):
+    def _local_command(self, q, rows, label, macro: Command, tau, H, ref_rate, obstacles,
+                       cluster):  # fmt: skip
         """The law [49] for the agents ``rows`` between a cluster's sub-steps, at their clocks
         tau (n,) into the macro step of length H: the potentials at the current poses, with
         the moving obstacles where they are at each agent's clock; the goal term towards the
         macro step's references, moved on along the formation's motion (``ref_rate`` per
         second); Algorithm 1's rho and escape points as the macro step left them. The
         clearance g_i^k counts the agent's own cluster and the obstacles only (the rest is
-        in the budget of :meth:`_advance`)."""
+        in the budget of :meth:`_advance`). ``cluster``: the agents that sub-step in this
+        macro step (``rows`` among them), the same object each time."""
         ag = self.agents
         n = ag.n
         r = ag.half_diagonal_m
         grad = np.zeros((n, 3))
         clearance = np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
-        i, j, sees_ij, sees_ji = self.agent_pairs(q)
+        i, j, sees_ij, sees_ji = self.agent_pairs(q, among=cluster)
         mine = rows[i] | rows[j]
         i, j, sees_ij, sees_ji = i[mine], j[mine], sees_ij[mine], sees_ji[mine]
         # the pairs' share of the clearance is the own cluster's, both ways (not what each sees)
