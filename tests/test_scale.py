@@ -287,3 +287,61 @@ def test_components_are_the_connected_components(compiled, monkeypatch):
                     expected[a] = start
                     stack.extend(adjacent[a])
         assert np.array_equal(kernels.components(n, i, j), expected)
+
+
+def _pair_sums(q, length, width, i, j, sij, sji, label, horizon, p: ControlParams):
+    """The gradient of [29] and each agent's least gap to its own label's agents (and its
+    horizon) from the pairs (i, j), by the numpy reference (rect_rect_distance, np.add.at)."""
+    n = len(q)
+    grad, clearance, gap = np.zeros((n, 3)), horizon.copy(), np.full(n, np.inf)
+    if len(i):
+        pd = rect_rect_distance(q[i, 0], q[i, 1], q[i, 2], length[i], width[i],
+                                q[j, 0], q[j, 1], q[j, 2], length[j], width[j])  # fmt: skip
+        slope = controller_module._repulsion_slope(
+            pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order
+        )
+        kernels.accumulate_pairs(i, j, sij, sji, pd.dist, slope, pd.grad_i, pd.grad_j, grad,
+                                 np.full(n, np.inf), gap, use_numba=False)  # fmt: skip
+        same = label[i] == label[j]
+        np.minimum.at(clearance, i[same], pd.dist[same])
+        np.minimum.at(clearance, j[same], pd.dist[same])
+    return grad, clearance
+
+
+def test_a_clusters_sub_step_leaves_out_only_pairs_that_change_nothing():
+    # kernels.local_pairs against every pair in range with an agent in the rows: the same
+    # gradient of [29] and the same least gaps within each cluster, exactly, over crowded
+    # random layouts of rectangles of mixed sizes (long thin ones: the inscribed and the
+    # circumscribed circles far apart), clusters and rows at random; and it does leave
+    # pairs out
+    rng = np.random.default_rng(13)
+    p = ControlParams()
+    dropped = 0
+    for trial in range(150):
+        n = int(rng.integers(2, 60))
+        side = float(rng.uniform(4.0, 30.0))
+        q = np.column_stack([rng.uniform(0, side, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
+        length = rng.uniform(0.5, 12.0, n)
+        width = np.minimum(rng.uniform(0.3, 3.0, n), length)
+        comm = rng.uniform(3.0, 15.0, n)
+        r = np.hypot(length, width) / 2
+        horizon = np.minimum(comm - r - r.max(), rng.uniform(2.0, 15.0, n) - r)
+        label = rng.integers(0, 3, n)
+        rows = rng.random(n) < 0.5
+        i, j, _ = neighbour_pairs(q[:, :2], float(comm.max()) + 1.0)
+        full = kernels.pairs_in_range(q[:, :2], i, j, comm, use_numba=False)
+        mine = rows[full[0]] | rows[full[1]]
+        full = [a[mine] for a in full]
+        kept = kernels.local_pairs(q[:, :2], i, j, rows, label, comm, r, width,
+                                   np.sqrt(p.b_agent), horizon)  # fmt: skip
+        # the kept pairs, in order, are among the full ones
+        index = {(a, b): k for k, (a, b) in enumerate(zip(full[0].tolist(), full[1].tolist()))}
+        at = [index[(a, b)] for a, b in zip(kept[0].tolist(), kept[1].tolist())]
+        assert at == sorted(at)
+        assert np.array_equal(kept[2], full[2][at]) and np.array_equal(kept[3], full[3][at])
+        dropped += len(full[0]) - len(kept[0])
+        want = _pair_sums(q, length, width, *full, label, horizon, p)
+        got = _pair_sums(q, length, width, *kept, label, horizon, p)
+        np.testing.assert_array_equal(got[0], want[0])
+        np.testing.assert_array_equal(got[1], want[1])
+    assert dropped > 1000

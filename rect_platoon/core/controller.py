@@ -130,7 +130,7 @@ class FormationController:
         # change there).
         self.on_substep = None
 
-    def agent_pairs(self, q, among=None):
+    def agent_pairs(self, q, among=None, local=None):
         """The pairs (i < j, in lexicographic order) where one sees the other: centres within
         R_i or R_j, with whether i sees j and j sees i. Found with a k-d tree (about
         N log N), never over all N^2 pairs. ``among`` (n,) bool: only the pairs with an
@@ -141,7 +141,9 @@ class FormationController:
         unseen; each call filters the list by the current distances. Exact, and the search
         runs once every few steps instead of every sub-step. The list's pairs with an agent
         among ``among`` are kept while the list and the mask (the same object) are: a
-        cluster's sub-steps look at their own pairs only, not every agent's.
+        cluster's sub-steps look at their own pairs only, not every agent's. ``local``:
+        (rows, label, horizon) of a cluster's sub-step: only the pairs that sub-step needs
+        (:func:`.kernels.local_pairs`).
         """
         ag = self.agents
         xy = q[:, :2]
@@ -157,6 +159,13 @@ class FormationController:
                 mine = among[i] | among[j]
                 kept = self._verlet_among = (v, among, i[mine], j[mine])
             i, j = kept[2], kept[3]
+        if local is not None:  # a cluster's sub-step: the pairs it needs (local_pairs)
+            rows, label, horizon = local
+            slope = float(np.sqrt(self.params.b_agent))
+            return kernels.local_pairs(
+                xy, i, j, rows, label, ag.comm_range_m, ag.half_diagonal_m, ag.width_m, slope,
+                horizon, self._numba,
+            )  # fmt: skip
         return pairs_in_range(xy, i, j, ag.comm_range_m, self._numba)
 
     def with_agents(self, agents: Agents, formation, old_of_new) -> "FormationController":
@@ -541,9 +550,7 @@ class FormationController:
         r = ag.half_diagonal_m
         grad = np.zeros((n, 3))
         clearance = np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
-        i, j, sees_ij, sees_ji = self.agent_pairs(q, among=cluster)
-        mine = rows[i] | rows[j]
-        i, j, sees_ij, sees_ji = i[mine], j[mine], sees_ij[mine], sees_ji[mine]
+        i, j, sees_ij, sees_ji = self.agent_pairs(q, among=cluster, local=(rows, label, clearance))
         # the pairs' share of the clearance is the own cluster's, both ways (not what each sees)
         unused = np.full(n, np.inf)
         dist = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, unused, unused.copy())

@@ -307,6 +307,69 @@ def pairs_in_range(xy, i, j, comm_range_m, use_numba=True):
     return i[keep], j[keep], sees_ij[keep], sees_ji[keep]
 
 
+# slack on the bounds of local_pairs (rounding in the exact distance; gaps are metres)
+_BOUND_SLACK_M = 1e-9
+
+
+def _local_pairs(x, y, ii, jj, rows, label, comm, r, half_w, slope_m, horizon):
+    m = ii.shape[0]
+    reach = comm.max()
+    keep = np.zeros(m, dtype=np.bool_)
+    sees_ij = np.zeros(m, dtype=np.bool_)
+    sees_ji = np.zeros(m, dtype=np.bool_)
+    centre = np.zeros(m)
+    ub = horizon.copy()
+    for k in range(m):  # the pairs in range with a member in rows (as pairs_in_range finds)
+        a, b = ii[k], jj[k]
+        if not (rows[a] or rows[b]):
+            continue
+        d = math.hypot(x[b] - x[a], y[b] - y[a])
+        if d <= reach:
+            sees_ij[k] = d <= comm[a]
+            sees_ji[k] = d <= comm[b]
+            keep[k] = sees_ij[k] or sees_ji[k]
+            centre[k] = d
+            if keep[k] and label[a] == label[b]:  # at most the inscribed circles' gap
+                u = max(d - half_w[a] - half_w[b], 0.0)
+                ub[a] = min(ub[a], u)
+                ub[b] = min(ub[b], u)
+    for k in range(m):
+        if keep[k]:
+            a, b = ii[k], jj[k]
+            lb = centre[k] - r[a] - r[b] - _BOUND_SLACK_M  # at least the circumscribed gap
+            near = lb < slope_m
+            least = label[a] == label[b] and (lb <= ub[a] or lb <= ub[b])
+            keep[k] = near or least
+    return keep, sees_ij, sees_ji
+
+
+def local_pairs(xy, i, j, rows, label, comm_range_m, half_diagonal_m, width_m, slope_m,
+                horizon_m, use_numba=True):  # fmt: skip
+    """Of the candidate pairs (i, j), those a cluster's sub-step needs (``_local_command``):
+    pairs_in_range's pairs with an agent in ``rows``, less those that can change neither
+    the potentials' gradient nor a clearance: (i, j, i sees j, j sees i), in the candidates'
+    order. A pair is kept where its gap may be below ``slope_m`` (beta's slope vanishes from
+    there on), or where the two share a ``label`` and its gap may be the least of one of them:
+    at most that agent's ``horizon_m`` and its other same-label pairs' gaps. A pair's gap lies
+    between its circumscribed circles' (centre distance less the half-diagonals) and its
+    inscribed circles' (less the half-widths). So every gradient term and every least gap
+    is that of all the pairs, exactly. Compiled; without numba, every pair in range with an
+    agent in ``rows`` (the same terms and least gaps)."""
+    if use_numba and HAVE_NUMBA:
+        keep, sij, sji = _local_pairs(
+            np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]),
+            np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64),
+            np.asarray(rows, dtype=np.bool_), np.asarray(label, dtype=np.int64),
+            np.asarray(comm_range_m, dtype=np.float64), np.asarray(half_diagonal_m, float),
+            np.asarray(width_m, dtype=np.float64) / 2, float(slope_m),
+            np.asarray(horizon_m, dtype=np.float64),
+        )  # fmt: skip
+        return i[keep], j[keep], sij[keep], sji[keep]
+    i, j, sij, sji = pairs_in_range(xy, i, j, comm_range_m, use_numba=False)
+    mine = rows[i] | rows[j]
+    return i[mine], j[mine], sij[mine], sji[mine]
+
+
 def _components(n, i, j):
     """Union-find over the edges (i[k], j[k]) of n nodes: each node's root."""
     parent = np.arange(n)
@@ -349,6 +412,7 @@ if HAVE_NUMBA:
     _jit = numba.njit(cache=True, nogil=True)
     _components = _jit(_components)
     _pairs_in_range = _jit(_pairs_in_range)
+    _local_pairs = _jit(_local_pairs)
     _scatter_min = _jit(_scatter_min)
     _accumulate = _jit(_accumulate)
     _point_rect2 = _jit(_point_rect2)
