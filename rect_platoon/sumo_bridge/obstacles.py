@@ -245,6 +245,11 @@ class Surroundings:
         """
         vehicle = self.conn.vehicle
         ids = list(others)
+        if not ids:  # no other traffic (a platoon alone, a benchmark): nothing to convert
+            self._gathers += 1
+            for d in (self._trails, self._trail_at, self._trail_lane):  # none renewed
+                d.clear()
+            return _Rows(np.zeros((0, 5)), np.zeros((0, 2)), [], [])
         front = np.array(list(map(vehicle.getPosition, ids)), dtype=float).reshape(-1, 2)
         # off-road and not moved in the last step: not in the network now
         on = np.flatnonzero(front[:, 0] != INVALID_M)
@@ -404,6 +409,8 @@ class Surroundings:
             front = list(map(person.getPosition, ids))
             angle = list(map(person.getAngle, ids))
             speed = list(map(person.getSpeed, ids))
+        if not ids:
+            return _Rows(np.zeros((0, 3)), np.zeros((0, 2)), [], [])
         sizes = [self._person_size(p) for p in ids]
         front_a = np.array(front, dtype=float).reshape(-1, 2)
         length = np.array([s.length_m for s in sizes], dtype=float)

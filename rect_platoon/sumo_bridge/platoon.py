@@ -11,6 +11,7 @@ writes SUMO and records.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import chain
 
 import numpy as np
 
@@ -518,8 +519,8 @@ class Platoon(StepListener):
         get_position, get_angle = conn.vehicle.getPosition, conn.vehicle.getAngle
         missing = []
         if results is None and present.issuperset(self.ids):  # the usual case, at C speed
-            front = list(map(get_position, self.ids))
-            angle = list(map(get_angle, self.ids))
+            front = np.fromiter(chain.from_iterable(map(get_position, self.ids)), float, 2 * n)
+            angle = np.fromiter(map(get_angle, self.ids), float, n)
         else:
             results = results or {}
             for k, vid in enumerate(self.ids):
