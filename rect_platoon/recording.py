@@ -88,6 +88,13 @@ def round9(values) -> np.ndarray:
     """
     shape = np.shape(values)
     x = np.asarray(values, dtype=float).reshape(-1)
+    if HAVE_NUMBA:  # the same arithmetic, value by value (_nines), in one compiled loop
+        out = np.empty(len(x))
+        _round9_into(np.ascontiguousarray(x), out)
+        big = ~(np.abs(x) < _EXACT_LIMIT) & np.isfinite(x)
+        if big.any():
+            out[big] = [round(v, 9) for v in x[big].tolist()]
+        return out.reshape(shape)
     with np.errstate(invalid="ignore", over="ignore"):
         p = x * 1e9
         xh = x * _SPLIT - (x * _SPLIT - x)
@@ -115,8 +122,9 @@ _PAIRS = np.frombuffer("".join(f"{k:02d}" for k in range(100)).encode(), dtype=n
 
 
 def _nines(x):
-    """The integer k = round(|x| 10^9) (ties to even) of a finite x with |x| < 1e6, exactly
-    as round9 finds it (the product's error recovered by Dekker's two-product)."""
+    """The integer k = round(|x| 10^9) (ties to even) of a finite x with |x| < _EXACT_LIMIT,
+    exactly as round9's numpy path finds it (the product's error recovered by Dekker's
+    two-product; the arithmetic is symmetric in the sign)."""
     x = abs(x)
     p = x * 1e9
     xh = x * _SPLIT - (x * _SPLIT - x)
@@ -129,6 +137,17 @@ def _nines(x):
     elif d == -0.5 and e < 0:
         k -= 1.0
     return np.int64(k)
+
+
+def _round9_into(x, out):
+    """round9 of each finite x below _EXACT_LIMIT (a negative one that rounds to 0 gives
+    -0.0); the others are copied (round9 mends the big ones)."""
+    for m in range(x.shape[0]):
+        v = x[m]
+        if abs(v) < _EXACT_LIMIT:
+            out[m] = math.copysign(_nines(v) / 1e9, v)
+        else:
+            out[m] = v
 
 
 def _write_fixed(x, out, p, pairs):
@@ -210,6 +229,7 @@ if HAVE_NUMBA:
     import numba
 
     _nines = numba.njit(cache=True, nogil=True)(_nines)
+    _round9_into = numba.njit(cache=True, nogil=True)(_round9_into)
     _write_fixed = numba.njit(cache=True, nogil=True)(_write_fixed)
     _csv_rows = numba.njit(cache=True, nogil=True)(_csv_rows)
 

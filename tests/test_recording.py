@@ -32,7 +32,12 @@ ARRAYS = ("time_s", "q", "q_ref", "q_form", "length_m", "width_m", "agent_gap_m"
 ARRAYS += ("obstacle_gap_m", "mode")
 
 
-def test_round9_is_pythons_round():
+@pytest.mark.parametrize("compiled", [True, False])
+def test_round9_is_pythons_round(compiled, monkeypatch):
+    if not compiled:  # the numpy path (where numba is missing)
+        monkeypatch.setattr(recording, "HAVE_NUMBA", False)
+    elif not recording.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
     rng = np.random.default_rng(7)
     values = [rng.uniform(-s, s, 20000) for s in (1e-6, 1.0, 300.0, 1e4, 4e6, 1e8, 1e12)]
     # binary fractions: exact half-way cases at the 9th decimal and around it
