@@ -276,7 +276,8 @@ def _csv_block(columns, numbers, texts: dict) -> bytes:
     text_end = np.array([t.end + o for t, o in zip(parts, offsets)], np.int64).reshape(-1, n)
     text_data = np.frombuffer(b"".join(t.data for t in parts) or b" ", dtype=np.uint8)
     big_cell = np.zeros(0, dtype=np.int64)
-    big_data, big_start = np.zeros(1, dtype=np.uint8), np.zeros(1, dtype=np.int64)
+    # (read-only like the bytes of big values: one compiled signature, not two)
+    big_data, big_start = np.frombuffer(b" ", dtype=np.uint8), np.zeros(1, dtype=np.int64)
     if big.any():  # 1000 km from the origin and more: rare, Python's repr
         row, i = np.nonzero(big)
         col = np.flatnonzero(~is_text)[row]
@@ -491,6 +492,9 @@ class Recorder:
         self._obs_schema = _schema(OBSTACLE_COLUMNS)
         _remove_records(self.out_dir, "parquet" if format == "csv" else "csv")
         if format == "csv":
+            # the compiled row writer is loaded now (from numba's cache: about 0.3 s), not in
+            # the first step
+            _csv_block(("t", "id"), np.zeros((1, 1)), {"id": _CsvText.of(["warm-up"])})
             self._traj = _CsvSink(self.out_dir / "trajectories.csv", TRAJECTORY_COLUMNS)
             self._obs = _CsvSink(self.out_dir / "obstacles.csv", OBSTACLE_COLUMNS)
         else:
