@@ -7,6 +7,7 @@ be 0 as well.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -86,14 +87,18 @@ def test_paper_runs_in_sumo_match_the_kinematic_backend(name, step, seed, tmp_pa
     _check_safe(tmp_path / "sumo", s, kin.agents.n)
     assert s["backend"] == "sumo" and k["backend"] == "kinematic"
     assert k["formation_time_s"] is not None and s["formation_time_s"] is not None
-    # the same controller: the trajectories agree to 2 cm for the first second (SUMO rounds
-    # what it stores, about 1e-6 m, and the closed loop amplifies it: measured up to 5.8 mm by
-    # 1 s, circle, seed 1, 0.5 s) ...
-    a, b = (pd.read_csv(tmp_path / d / "trajectories.csv") for d in ("kinematic", "sumo"))
-    both = a.merge(b, on=["time_s", "agent_id"], suffixes=("_k", "_s"))
-    early = both[both.time_s <= 1.0 + 1e-9]
-    apart = np.hypot(early.x_m_k - early.x_m_s, early.y_m_k - early.y_m_s)
-    assert len(early) and apart.max() < 0.02
+    # the same controller: the first step's poses agree to 1e-6 m (SUMO rounds what it
+    # stores; a convention wrong by anything would show here) ...
+    apart = _apart(tmp_path / "kinematic", tmp_path / "sumo", 1.0)
+    first = apart[apart.index > 0]
+    assert len(first) and first.iloc[0] < 1e-6, apart.head()
+    # ... and for the first second they agree to 2 cm, or as well as the kinematic run agrees
+    # with itself started 1e-9 to 1e-6 m away: the closed loop amplifies round-off, by up to
+    # 10^7 in 0.4 s where agents meet (Algorithm 1's events, the local sub-steps' clusters;
+    # measured on circle, seed 1, 0.1 s: SUMO 4.2 cm off by 1 s, the kinematic run moved by
+    # 1e-9 m 4.5 cm, by 1e-7 m 13 cm)
+    if apart.max() >= 0.02:
+        assert apart.max() <= 2 * _own_spread(kin, tmp_path / "kinematic", 1.0)
     # ... and then part as round-off grows: the closed loop is chaotic (Algorithm 1's events,
     # the clusters of the local sub-steps). Measured on line_obstacles, seed 2, 0.5 s: moving
     # the kinematic start by 1e-9 m moves its formation time from 33.5 s to 36.0-36.5 s (SUMO:
@@ -104,6 +109,28 @@ def test_paper_runs_in_sumo_match_the_kinematic_backend(name, step, seed, tmp_pa
         assert s["min_obstacle_gap_m"] > 0
         # the five obstacles are SUMO polygons too (sumo-gui draws them)
         assert s["obstacles_seen"] == {"scenario": 5}
+
+
+def _apart(a_dir, b_dir, until_s) -> pd.Series:
+    """The farthest apart any agent of two runs is at each recorded time up to until_s, m."""
+    a, b = (pd.read_csv(d / "trajectories.csv") for d in (a_dir, b_dir))
+    both = a.merge(b, on=["time_s", "agent_id"], suffixes=("_a", "_b"))
+    both = both[both.time_s <= until_s + 1e-9]
+    apart = np.hypot(both.x_m_a - both.x_m_b, both.y_m_a - both.y_m_b)
+    return apart.groupby(both.time_s).max()
+
+
+def _own_spread(scenario, out, until_s) -> float:
+    """How far the kinematic run of ``scenario`` (recorded in ``out``) moves within until_s
+    when its start poses are moved by 1e-9, 1e-7 and 1e-6 m (seeded), at most, m."""
+    rng = np.random.default_rng(0)
+    short = scenario.with_overrides(duration_s=until_s + scenario.step_s)
+    spread = 0.0
+    for k, eps in enumerate((1e-9, 1e-7, 1e-6)):
+        moved = scenario.initial + rng.uniform(-eps, eps, scenario.initial.shape) * [1, 1, 0]
+        run(dataclasses.replace(short, initial=moved), out.parent / f"moved{k}")
+        spread = max(spread, float(_apart(out, out.parent / f"moved{k}", until_s).max()))
+    return spread
 
 
 def _trajectories(out):
