@@ -322,7 +322,7 @@ def test_a_clusters_sub_step_leaves_out_only_pairs_that_change_nothing():
         side = float(rng.uniform(4.0, 30.0))
         q = np.column_stack([rng.uniform(0, side, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
         length = rng.uniform(0.5, 12.0, n)
-        width = np.minimum(rng.uniform(0.3, 3.0, n), length)
+        width = rng.uniform(0.3, 3.0, n) * rng.choice([1.0, 4.0], n)  # wider than long too
         comm = rng.uniform(3.0, 15.0, n)
         r = np.hypot(length, width) / 2
         horizon = np.minimum(comm - r - r.max(), rng.uniform(2.0, 15.0, n) - r)
@@ -332,7 +332,8 @@ def test_a_clusters_sub_step_leaves_out_only_pairs_that_change_nothing():
         full = kernels.pairs_in_range(q[:, :2], i, j, comm, use_numba=False)
         mine = rows[full[0]] | rows[full[1]]
         full = [a[mine] for a in full]
-        kept = kernels.local_pairs(q[:, :2], i, j, rows, label, comm, r, width,
+        inscribed = np.minimum(length, width) / 2
+        kept = kernels.local_pairs(q[:, :2], i, j, rows, label, comm, r, inscribed,
                                    np.sqrt(p.b_agent), horizon)  # fmt: skip
         # the kept pairs, in order, are among the full ones
         index = {(a, b): k for k, (a, b) in enumerate(zip(full[0].tolist(), full[1].tolist()))}

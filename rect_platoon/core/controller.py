@@ -163,7 +163,7 @@ class FormationController:
             rows, label, horizon = local
             slope = float(np.sqrt(self.params.b_agent))
             return kernels.local_pairs(
-                xy, i, j, rows, label, ag.comm_range_m, ag.half_diagonal_m, ag.width_m, slope,
+                xy, i, j, rows, label, ag.comm_range_m, ag.half_diagonal_m, ag.inscribed_m, slope,
                 horizon, self._numba,
             )  # fmt: skip
         return pairs_in_range(xy, i, j, ag.comm_range_m, self._numba)

@@ -343,7 +343,7 @@ def _local_pairs(x, y, ii, jj, rows, label, comm, r, half_w, slope_m, horizon):
     return keep, sees_ij, sees_ji
 
 
-def local_pairs(xy, i, j, rows, label, comm_range_m, half_diagonal_m, width_m, slope_m,
+def local_pairs(xy, i, j, rows, label, comm_range_m, half_diagonal_m, inscribed_m, slope_m,
                 horizon_m, use_numba=True):  # fmt: skip
     """Of the candidate pairs (i, j), those a cluster's sub-step needs (``_local_command``):
     pairs_in_range's pairs with an agent in ``rows``, less those that can change neither
@@ -352,8 +352,8 @@ def local_pairs(xy, i, j, rows, label, comm_range_m, half_diagonal_m, width_m, s
     there on), or where the two share a ``label`` and its gap may be the least of one of them:
     at most that agent's ``horizon_m`` and its other same-label pairs' gaps. A pair's gap lies
     between its circumscribed circles' (centre distance less the half-diagonals) and its
-    inscribed circles' (less the half-widths). So every gradient term and every least gap
-    is that of all the pairs, exactly. Compiled; without numba, every pair in range with an
+    inscribed circles' (less the radii ``inscribed_m``: half the shorter side). So every
+    gradient term and every least gap is that of all the pairs, exactly. Compiled; without numba, every pair in range with an
     agent in ``rows`` (the same terms and least gaps)."""
     if use_numba and HAVE_NUMBA:
         keep, sij, sji = _local_pairs(
@@ -361,7 +361,7 @@ def local_pairs(xy, i, j, rows, label, comm_range_m, half_diagonal_m, width_m, s
             np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64),
             np.asarray(rows, dtype=np.bool_), np.asarray(label, dtype=np.int64),
             np.asarray(comm_range_m, dtype=np.float64), np.asarray(half_diagonal_m, float),
-            np.asarray(width_m, dtype=np.float64) / 2, float(slope_m),
+            np.asarray(inscribed_m, dtype=np.float64), float(slope_m),
             np.asarray(horizon_m, dtype=np.float64),
         )  # fmt: skip
         return i[keep], j[keep], sij[keep], sji[keep]

@@ -233,6 +233,11 @@ class Agents:
     def half_diagonal_m(self) -> np.ndarray:
         return _read_only(half_diagonal(self.length_m, self.width_m))
 
+    @cached_property
+    def inscribed_m(self) -> np.ndarray:
+        """The radius of the largest circle inside each rectangle: half its shorter side."""
+        return _read_only(np.minimum(self.length_m, self.width_m) / 2)
+
     def check_ranges(self, params: ControlParams) -> None:
         """R_i and nu_i must reach past the safety distances, else a collision goes unseen."""
         r = self.half_diagonal_m
