@@ -353,8 +353,8 @@ def local_pairs(xy, i, j, rows, label, comm_range_m, half_diagonal_m, inscribed_
     at most that agent's ``horizon_m`` and its other same-label pairs' gaps. A pair's gap lies
     between its circumscribed circles' (centre distance less the half-diagonals) and its
     inscribed circles' (less the radii ``inscribed_m``: half the shorter side). So every
-    gradient term and every least gap is that of all the pairs, exactly. Compiled; without numba, every pair in range with an
-    agent in ``rows`` (the same terms and least gaps)."""
+    gradient term and every least gap is that of all the pairs, exactly. Compiled; without
+    numba, every pair in range with an agent in ``rows`` (the same terms and least gaps)."""
     if use_numba and HAVE_NUMBA:
         keep, sij, sji = _local_pairs(
             np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]),
