@@ -430,7 +430,10 @@ class _ParquetSink:
         if not self.tables and self.parts:
             return
         # the first part is written even when empty: a run with no rows still has its schema
-        table = pa.concat_tables(self.tables) if self.tables else self.schema.empty_table()
+        # (from no batches: Schema.empty_table imports pandas, 0.3-0.5 s)
+        table = (
+            pa.concat_tables(self.tables) if self.tables else pa.Table.from_batches([], self.schema)
+        )
         name = f"part-{self.parts:05d}.parquet"
         tmp = self.dir / f".{name}.tmp"
         pq.write_table(table, tmp, row_group_size=max(table.num_rows, 1))

@@ -285,3 +285,24 @@ def test_a_folder_recorded_again_in_the_other_format_holds_the_new_run(tmp_path)
     third.close()
     assert not (tmp_path / "trajectories.parquet").exists()
     assert load_run(tmp_path).time_s.size == 3
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+def test_recording_does_not_import_pandas(fmt, tmp_path):
+    # the runners never import pandas (0.3-0.5 s, 400 modules); Arrow does on some calls
+    # (pa.array, Schema.empty_table: a Parquet run without obstacles wrote its empty part so)
+    code = f"""
+import sys, numpy as np
+from rect_platoon.recording import Recorder
+from rect_platoon.core.model import Obstacles
+rec = Recorder({str(tmp_path)!r}, ["a", "b"], format={fmt!r})
+q = np.zeros((2, 3))
+for k in range(3):
+    rec.record(0.1 * k, q, [3, 3], [1, 1], q, q, ["tracking"] * 2, [1, 1], [1, 1], Obstacles())
+rec.close()
+print("pandas" in sys.modules)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False"
+    assert load_run(tmp_path).time_s.size == 3
