@@ -245,8 +245,9 @@ class _CsvText:
     def of(cls, values):
         """The column of str values, each quoted where it must be."""
         data = [_csv_field(str(v)).encode() for v in values]
-        end = np.cumsum([len(d) for d in data], dtype=np.int64)
-        return cls(b"".join(data), end - np.array([len(d) for d in data], dtype=np.int64), end)
+        size = np.array([len(d) for d in data], dtype=np.int64)
+        end = np.cumsum(size)
+        return cls(b"".join(data), end - size, end)
 
 
 def _csv_field(text: str) -> str:
@@ -329,7 +330,7 @@ def _modes(mode):
     return _texts(_MODES).take(_arrow(index.astype(np.int64)))
 
 
-_CSV_MODES = tuple(np.cumsum([0] + [len(m) for m in _MODES], dtype=np.int64))
+_CSV_MODES = np.cumsum([0] + [len(m) for m in _MODES], dtype=np.int64)  # each mode's offset
 
 
 def _csv_modes(mode):
@@ -337,8 +338,7 @@ def _csv_modes(mode):
     index = _mode_index(mode)
     if index is None:
         return _CsvText.of(np.asarray(mode).tolist())
-    start = np.asarray(_CSV_MODES, dtype=np.int64)
-    return _CsvText("".join(_MODES).encode(), start[index], start[index + 1])
+    return _CsvText("".join(_MODES).encode(), _CSV_MODES[index], _CSV_MODES[index + 1])
 
 
 # Arrow arrays are made from their buffers: pa.array imports pandas the first time it is

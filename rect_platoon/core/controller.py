@@ -118,7 +118,7 @@ class FormationController:
         )
         self._numba = params.kernel != "numpy"
         self._verlet = None  # (positions at the search, i, j) of the candidate pairs
-        self._verlet_among = None  # (that list, a mask, its pairs with an agent in the mask)
+        self._verlet_cluster = None  # (that list, a cluster mask, its pairs with a member)
         self._car = agents.car
         self.speed_mps = np.zeros(agents.n)  # car-like agents' rear-axle speeds (signed)
         self._parking = np.zeros(agents.n, dtype=int)  # cars parking: 1 forwards, 2 backwards
@@ -130,20 +130,20 @@ class FormationController:
         # change there).
         self.on_substep = None
 
-    def agent_pairs(self, q, among=None, local=None):
+    def agent_pairs(self, q, local=None):
         """The pairs (i < j, in lexicographic order) where one sees the other: centres within
         R_i or R_j, with whether i sees j and j sees i. Found with a k-d tree (about
-        N log N), never over all N^2 pairs. ``among`` (n,) bool: only the pairs with an
-        agent among those (the same pairs, in the same order, as the rest filtered out).
+        N log N), never over all N^2 pairs.
 
         A Verlet list: the tree search runs with a margin (``VERLET_SKIN_M``) and is reused
         until some agent has moved half the margin since, so no pair can have come into range
         unseen; each call filters the list by the current distances. Exact, and the search
-        runs once every few steps instead of every sub-step. The list's pairs with an agent
-        among ``among`` are kept while the list and the mask (the same object) are: a
-        cluster's sub-steps look at their own pairs only, not every agent's. ``local``:
-        (rows, label, horizon) of a cluster's sub-step: only the pairs that sub-step needs
-        (:func:`.kernels.local_pairs`).
+        runs once every few steps instead of every sub-step.
+
+        ``local``: (cluster, rows, label, horizon) of a cluster's sub-step: only the pairs
+        that sub-step needs (:func:`.kernels.local_pairs`), out of the list's pairs with a
+        ``cluster`` member, which are kept while the list and the mask (the same object) are:
+        a cluster's sub-steps look at their own pairs only, not every agent's.
         """
         ag = self.agents
         xy = q[:, :2]
@@ -152,21 +152,18 @@ class FormationController:
         if v is None or np.max(np.hypot(*(xy - v[0]).T), initial=0.0) > VERLET_SKIN_M / 2:
             i, j, _ = neighbour_pairs(xy, reach + VERLET_SKIN_M)
             v = self._verlet = (xy.copy(), i, j)
-        i, j = v[1], v[2]
-        if among is not None:
-            kept = self._verlet_among
-            if kept is None or kept[0] is not v or kept[1] is not among:
-                mine = among[i] | among[j]
-                kept = self._verlet_among = (v, among, i[mine], j[mine])
-            i, j = kept[2], kept[3]
-        if local is not None:  # a cluster's sub-step: the pairs it needs (local_pairs)
-            rows, label, horizon = local
-            slope = float(np.sqrt(self.params.b_agent))
-            return kernels.local_pairs(
-                xy, i, j, rows, label, ag.comm_range_m, ag.half_diagonal_m, ag.inscribed_m, slope,
-                horizon, self._numba,
-            )  # fmt: skip
-        return pairs_in_range(xy, i, j, ag.comm_range_m, self._numba)
+        if local is None:
+            return pairs_in_range(xy, v[1], v[2], ag.comm_range_m, self._numba)
+        cluster, rows, label, horizon = local
+        kept = self._verlet_cluster
+        if kept is None or kept[0] is not v or kept[1] is not cluster:
+            mine = cluster[v[1]] | cluster[v[2]]
+            kept = self._verlet_cluster = (v, cluster, v[1][mine], v[2][mine])
+        slope = float(np.sqrt(self.params.b_agent))
+        return kernels.local_pairs(
+            xy, kept[2], kept[3], rows, label, ag.comm_range_m, ag.half_diagonal_m,
+            ag.inscribed_m, slope, horizon, self._numba,
+        )  # fmt: skip
 
     def with_agents(self, agents: Agents, formation, old_of_new) -> "FormationController":
         """The controller for a changed set of agents (a co-simulation's vehicles come and go).
@@ -550,7 +547,7 @@ class FormationController:
         r = ag.half_diagonal_m
         grad = np.zeros((n, 3))
         clearance = np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
-        i, j, sees_ij, sees_ji = self.agent_pairs(q, among=cluster, local=(rows, label, clearance))
+        i, j, sees_ij, sees_ji = self.agent_pairs(q, local=(cluster, rows, label, clearance))
         # the pairs' share of the clearance is the own cluster's, both ways (not what each sees)
         unused = np.full(n, np.inf)
         dist = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, unused, unused.copy())

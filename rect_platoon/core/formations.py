@@ -174,6 +174,10 @@ def path_curvature(points) -> np.ndarray:
     return turn / np.maximum(0.5 * (seg[:-1] + seg[1:]), 1e-12)
 
 
+# how far apart the samples of a slot's lane are that first_blockers checks, m
+LANE_SAMPLE_M = 0.5
+
+
 def smooth_path(points, max_curvature_1pm: float, step_m: float = 0.5, max_rounds=20000):
     """The polyline resampled every ``step_m`` and smoothed until its curvature is at most
     ``max_curvature_1pm`` (a car's tightest turn) everywhere.
@@ -327,7 +331,7 @@ class PathFormation:
         self._ref_at = None
 
     def clear_distance_m(
-        self, t, rects, circles, half_width_m, lookahead_m, stops_m=(), step_m=0.5
+        self, t, rects, circles, half_width_m, lookahead_m, stops_m=(), step_m=LANE_SAMPLE_M
     ):
         """How far ahead along the path each slot's reference has a free lane.
 
@@ -354,7 +358,7 @@ class PathFormation:
         lookahead_m,
         rect_velocity=None,
         circle_velocity=None,
-        step_m=0.5,
+        step_m=LANE_SAMPLE_M,
         ref=None,
         mask=None,
     ):
@@ -389,8 +393,8 @@ class PathFormation:
         ``step_m``): ``lookahead_m`` where none is."""
         return np.where(first < samples, first * step_m, lookahead_m)
 
-    def blocked_samples(self, t, rects, circles, half_width_m, lookahead_m, step_m=0.5, ref=None,
-                        mask=None):  # fmt: skip
+    def blocked_samples(self, t, rects, circles, half_width_m, lookahead_m,
+                        step_m=LANE_SAMPLE_M, ref=None, mask=None):  # fmt: skip
         """Of :meth:`first_blockers`, per obstacle: (obstacles, n) the first sample of each
         slot's lane (one every ``step_m`` ahead of its reference's arc, up to ``lookahead_m``)
         that the obstacle blocks (the sample count where it blocks none), and (n, samples) the

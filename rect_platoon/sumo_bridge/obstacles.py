@@ -247,8 +247,7 @@ class Surroundings:
         ids = list(others)
         if not ids:  # no other traffic (a platoon alone, a benchmark): nothing to convert
             self._gathers += 1
-            for d in (self._trails, self._trail_at, self._trail_lane):  # none renewed
-                d.clear()
+            self._drop_stale_trails()
             return _Rows(np.zeros((0, 5)), np.zeros((0, 2)), [], [])
         front = np.array(list(map(vehicle.getPosition, ids)), dtype=float).reshape(-1, 2)
         # off-road and not moved in the last step: not in the network now
@@ -273,15 +272,19 @@ class Surroundings:
         for k in np.flatnonzero(length > LONG_VEHICLE_M):
             lane = vehicle.getLaneID(ids[k])
             self._extend_trail(ids[k], front[k], h[k], length[k], lane)
-        for vid in [v for v, at in self._trail_at.items() if at < self._gathers]:
-            for d in (self._trails, self._trail_at, self._trail_lane):
-                d.pop(vid, None)
+        self._drop_stale_trails()
         return _Rows(
             np.column_stack([x, y, h, length, width]),
             np.column_stack([v * np.cos(h), v * np.sin(h)]),
             ids,
             ["parked" if p else "vehicle" for p in parked],
         )
+
+    def _drop_stale_trails(self) -> None:
+        """Forget the trails not renewed in the last gather."""
+        for vid in [v for v, at in self._trail_at.items() if at < self._gathers]:
+            for d in (self._trails, self._trail_at, self._trail_lane):
+                d.pop(vid, None)
 
     def _extend_trail(self, vid, front, heading, length, lane) -> None:
         """Note a long vehicle's front. Its trail is the way its front came, at least its

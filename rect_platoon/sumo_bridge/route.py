@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from ..core.formations import PathFormation, smooth_path
+from ..core.formations import LANE_SAMPLE_M, PathFormation, smooth_path
 from ..core.model import Obstacles
 from .api import SumoError, sumo_exceptions
 
@@ -669,15 +669,14 @@ class YieldingReference:
         mask[:, slots] = ahead
         # every rectangle's first blocked sample of every lane at once, then per horizon the
         # first of its rectangles (first_blockers of each horizon's rectangles)
-        step = 0.5
         first, h = f.blocked_samples(
-            t, rows, np.zeros((0, 3)), float(W.max()) / 2 + self.lane_margin_m, look, step,
+            t, rows, np.zeros((0, 3)), float(W.max()) / 2 + self.lane_margin_m, look,
             ref=ref, mask=mask,
         )  # fmt: skip
         out = np.full(f.n, look)
         for when in np.unique(tau):
             k = first[tau == when].min(axis=0)
-            free = f.free_m(k, h.shape[1], step, look)
+            free = f.free_m(k, h.shape[1], LANE_SAMPLE_M, look)
             # the front (from the slot's arc) when the body is there, going on at its speed
             there = free[slots] < front_ahead + v * when + SWING_MARGIN_M
             stoppable = v**2 / (2 * dec) <= free[slots] - front_ahead
