@@ -346,3 +346,189 @@ def test_a_clusters_sub_step_leaves_out_only_pairs_that_change_nothing():
         np.testing.assert_array_equal(got[0], want[0])
         np.testing.assert_array_equal(got[1], want[1])
     assert dropped > 1000
+
+
+def test_the_commands_pairs_without_exact_gaps_change_nothing():
+    # kernels.gap_bounds against every pair in range: the gradient of [29], the least gap
+    # each agent sees (from its horizon) and of all its pairs, and the pairs closer than
+    # mu_m are those of all the pairs, exactly; every bound is below its exact gap; over
+    # crowded random layouts of mixed sizes (wider than long too), who sees whom by the
+    # ranges and at random
+    rng = np.random.default_rng(29)
+    p = ControlParams()
+    reach = max(np.sqrt(p.b_agent), p.mu_m)
+    dropped = 0
+    for trial in range(150):
+        n = int(rng.integers(2, 60))
+        side = float(rng.uniform(4.0, 30.0))
+        q = np.column_stack([rng.uniform(0, side, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
+        length = rng.uniform(0.5, 12.0, n)
+        width = rng.uniform(0.3, 3.0, n) * rng.choice([1.0, 4.0], n)
+        comm = rng.uniform(3.0, 15.0, n)
+        r = np.hypot(length, width) / 2
+        horizon = rng.uniform(0.5, 15.0, n)  # the least gaps' start (comm and sensing)
+        i, j, _ = neighbour_pairs(q[:, :2], float(comm.max()) + 1.0)
+        i, j, sij, sji = kernels.pairs_in_range(q[:, :2], i, j, comm, use_numba=False)
+        if trial % 2:  # who sees whom at random (one at least)
+            sij = rng.random(len(i)) < 0.5
+            sji = ~sij | (rng.random(len(i)) < 0.5)
+        inscribed = np.minimum(length, width) / 2
+        exact, lb = kernels.gap_bounds(q[:, :2], i, j, sij, sji, r, inscribed, reach, horizon)
+        dropped += int((~exact).sum())
+
+        def sums(k):
+            grad, seen, gap = np.zeros((n, 3)), horizon.copy(), np.full(n, np.inf)
+            pd = rect_rect_distance(q[i[k], 0], q[i[k], 1], q[i[k], 2], length[i[k]],
+                                    width[i[k]], q[j[k], 0], q[j[k], 1], q[j[k], 2],
+                                    length[j[k]], width[j[k]])  # fmt: skip
+            slope = controller_module._repulsion_slope(
+                pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order
+            )
+            kernels.accumulate_pairs(i[k], j[k], sij[k], sji[k], pd.dist, slope, pd.grad_i,
+                                     pd.grad_j, grad, seen, gap, use_numba=False)  # fmt: skip
+            close = {(a, b) for a, b, d in zip(i[k], j[k], pd.dist) if d < p.mu_m}
+            return grad, seen, gap, close, pd.dist
+
+        want, got = sums(np.ones(len(i), dtype=bool)), sums(exact)
+        for w, g in zip(want[:3], got[:3]):
+            np.testing.assert_array_equal(g, w)
+        assert got[3] == want[3]
+        assert np.all(lb <= want[4])
+    assert dropped > 1000
+
+
+def test_a_clusters_pair_list_holds_every_pair_its_sub_steps_need_until_it_is_refiltered():
+    # kernels.drift_pairs at the positions of its filtering, then every agent moved by up to
+    # half the skin (at random, and exactly half of it towards its nearest neighbour): the
+    # sub-step's pairs (kernels.local_pairs) from that list are those from all the pairs,
+    # over crowded random layouts of mixed sizes; and the list does leave pairs out
+    from rect_platoon.core.controller import DRIFT_SKIN_M
+
+    rng = np.random.default_rng(31)
+    p = ControlParams()
+    slope = np.sqrt(p.b_agent)
+    dropped = 0
+    for trial in range(200):
+        n = int(rng.integers(2, 60))
+        side = float(rng.uniform(4.0, 30.0))
+        q = np.column_stack([rng.uniform(0, side, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
+        length = rng.uniform(0.5, 12.0, n)
+        width = rng.uniform(0.3, 3.0, n) * rng.choice([1.0, 4.0], n)
+        comm = rng.uniform(3.0, 15.0, n)
+        r = np.hypot(length, width) / 2
+        inscribed = np.minimum(length, width) / 2
+        horizon = rng.uniform(0.5, 15.0, n)  # the least gaps' start (comm and sensing)
+        label = rng.integers(0, 3, n)
+        i, j, _ = neighbour_pairs(q[:, :2], float(comm.max()) + 1.0)
+        keep = kernels.drift_pairs(q[:, :2], i, j, label, comm, r, inscribed, slope, horizon,
+                                   DRIFT_SKIN_M + 2 * kernels.BOUND_SLACK_M)  # fmt: skip
+        dropped += int((~keep).sum())
+        d = np.hypot(*(q[None, :, :2] - q[:, None, :2]).transpose(2, 0, 1))
+        np.fill_diagonal(d, np.inf)
+        nearest = q[d.argmin(axis=1), :2] - q[:, :2]
+        for move in range(6):
+            # at random, towards the nearest other centre, away from it (the least gaps grow)
+            step = [rng.normal(size=(n, 2)), nearest, -nearest][move % 3]
+            step = step / np.maximum(np.hypot(*step.T), 1e-12)[:, None]
+            scale = DRIFT_SKIN_M / 2 * (rng.random(n) if move > 2 else np.ones(n))
+            moved = q.copy()
+            moved[:, :2] += step * scale[:, None]
+            rows = (rng.random(3) < 0.7)[label]  # whole labels (a cluster shares a clock)
+            want = kernels.local_pairs(moved[:, :2], i, j, rows, label, comm, r, inscribed,
+                                       slope, horizon)  # fmt: skip
+            got = kernels.local_pairs(moved[:, :2], i[keep], j[keep], rows, label, comm, r,
+                                      inscribed, slope, horizon)  # fmt: skip
+            for w, g in zip(want, got):
+                np.testing.assert_array_equal(g, w)
+    assert dropped > 1000
+
+
+def test_a_clusters_pair_list_is_refiltered_once_an_agent_has_moved_half_its_skin():
+    # four 3 x 1 m agents of one cluster in two close pairs, 1.3 m apart end to end: the
+    # pairs across are out of the list; once one pair has driven 0.8 m towards the other
+    # (more than half the skin, less than half the Verlet list's), the sub-step's pairs are
+    # those a new list gives
+    q = np.array([[0.0, 0.0, 0.0], [0.0, 1.5, 0.0], [4.3, 0.0, 0.0], [4.3, 1.5, 0.0]])
+    agents = Agents(np.full(4, 3.0), np.full(4, 1.0), comm_range_m=10.0, sensing_range_m=10.0)
+    formation = Formation("points", 4, points=tuple(map(tuple, q)))
+    ctl = FormationController(ControlParams(), agents, formation)
+    cluster, label = np.ones(4, dtype=bool), np.zeros(4, dtype=np.int64)
+    horizon = np.full(4, 5.0)
+    local = (cluster, cluster, label, horizon)
+    before = ctl.agent_pairs(q, local=local)
+    assert {(0, 2), (1, 3)}.isdisjoint(zip(before[0].tolist(), before[1].tolist()))
+    moved = q.copy()
+    moved[2:, 0] -= 0.8
+    got = ctl.agent_pairs(moved, local=local)
+    fresh = FormationController(ControlParams(), agents, formation)
+    want = fresh.agent_pairs(moved, local=local)
+    assert (0, 2) in zip(want[0].tolist(), want[1].tolist())
+    for g, w in zip(got, want):
+        np.testing.assert_array_equal(g, w)
+
+
+def _without_pruning(monkeypatch):
+    """The controller computing every pair's exact gap, in the command and in every
+    cluster's sub-step (kernels.gap_bounds and kernels.drift_pairs leaving nothing out)."""
+    monkeypatch.setattr(
+        kernels, "gap_bounds", lambda xy, i, *a: (np.ones(len(i), bool), np.full(len(i), -np.inf))
+    )
+    monkeypatch.setattr(kernels, "drift_pairs", lambda xy, i, *a: np.ones(len(i), bool))
+
+
+@pytest.mark.parametrize("speed, turn", [(2.0, 1.0), (10.0, np.inf)])
+def test_pruned_pairs_give_the_same_runs_bit_for_bit(monkeypatch, speed, turn):
+    # whole steps of dense crowds (a crossing of 3 x 1 m blocks 0.3 m apart, and random
+    # heaps of mixed sizes), with the command's and the clusters' pruning and without:
+    # the same poses, sub-steps and commands, bit for bit. This covers the lazily exact
+    # gaps of the clusters' edges and budgets, and the clusters' own pair lists across
+    # their refilters (at 10 m/s an agent moves more than DRIFT_SKIN_M / 2 within a macro
+    # step)
+    rng = np.random.default_rng(5)
+    cases = []
+    for _ in range(6):
+        n = int(rng.integers(6, 30))
+        side = float(np.sqrt(n) * rng.uniform(2.5, 4.0))
+        q0 = np.column_stack([rng.uniform(0, side, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
+        length = rng.uniform(1.0, 6.0, n)
+        width = rng.uniform(0.5, 2.0, n)
+        keep = np.ones(n, dtype=bool)  # no overlap at the start: drop agents that touch
+        for a in range(n):
+            for b in range(a):
+                if keep[a] and keep[b]:
+                    d = rect_rect_distance(*q0[a], length[a], width[a], *q0[b], length[b],
+                                           width[b]).dist  # fmt: skip
+                    keep[a] = d > 0.05
+        goal = q0[keep] + np.column_stack([rng.uniform(-15, 15, (keep.sum(), 2)),
+                                           np.zeros(keep.sum())])  # fmt: skip
+        cases.append((q0[keep], goal, length[keep], width[keep]))
+    side = np.arange(4) * 1.3
+    block = np.array([(-4.0 - 3.3 * d, y - 2.0, 0.0) for d in range(3) for y in side])
+    cross = np.vstack([block, np.column_stack([-block[:, 1], block[:, 0], np.full(12, np.pi / 2)])])
+    far = cross.copy()
+    far[:, 0] += 20 * np.cos(cross[:, 2])
+    far[:, 1] += 20 * np.sin(cross[:, 2])
+    cases.append((cross, far, np.full(24, 3.0), np.full(24, 1.0)))
+
+    def run(q0, goal, length, width):
+        agents = Agents(length, width, comm_range_m=8.0, sensing_range_m=8.0,
+                        max_speed_mps=speed, max_turn_rate_radps=turn)  # fmt: skip
+        formation = Formation("points", len(q0), points=tuple(map(tuple, goal)))
+        ctl = FormationController(ControlParams(), agents, formation)
+        q, out = q0.copy(), []
+        for k in range(25):
+            q, cmd, subs = ctl.step(0.1 * k, q, 0.1, Obstacles())
+            out.append((q.copy(), subs, cmd.repulse, cmd.clearance_m, cmd.agent_gap_m, cmd.rho))
+        return out
+
+    pruned = [run(*c) for c in cases]
+    _without_pruning(monkeypatch)
+    full = [run(*c) for c in cases]
+    substeps = 0
+    for a, b in zip(pruned, full):
+        for sa, sb in zip(a, b):
+            assert sa[1] == sb[1]
+            substeps += sa[1]
+            for x, y in zip(sa[:1] + sa[2:], sb[:1] + sb[2:]):
+                np.testing.assert_array_equal(x, y)
+    assert substeps > 25 * len(cases) * 4  # the crowds did sub-step

@@ -279,7 +279,8 @@ class Avoidance:
     ):
         """One pass of Algorithm 1 at time t.
 
-        close_pairs: (i, j) with i seeing j and d_ij < mu_m (ordered both ways).
+        close_pairs: (i, j) with i seeing j and d_ij < mu_m (ordered both ways; (m, 2) or a
+            list of pairs).
         close_obstacles: (i, kind, k, near) with i sensing obstacle k and gap < mu_obstacle_m
             (near True), or, for a car, within the reach of its lane search (near False:
             only a lane is engaged, :meth:`_engage_lane`).
@@ -316,7 +317,10 @@ class Avoidance:
         if far.size:
             stuck[far] = self._stalled_tracking(far, t, dist[far])
         # lines 3-8, with the "in the way" test, and sides (18-21)
-        for i, key, near in [(i, (AGENT, j), True) for i, j in close_pairs] + [
+        pairs = np.asarray(close_pairs, dtype=np.int64).reshape(-1, 2)
+        if self.params.agent_engagement == "stuck":  # only a stuck agent engages another
+            pairs = pairs[stuck[pairs[:, 0]]]
+        for i, key, near in [(i, (AGENT, j), True) for i, j in pairs.tolist()] + [
             (i, (kind, keys[kind][k]), near) for i, kind, k, near in close_obstacles
         ]:
             if key in self.engaged[i] or (

@@ -65,6 +65,7 @@ from .vehicle import (
 
 GUARD_FLOOR_M = 1e-3  # the least gap the guard keeps (the module docstring)
 VERLET_SKIN_M = 2.0  # margin of the neighbour list: searched again after 1 m of motion
+DRIFT_SKIN_M = 0.2  # margin of a cluster's own pair list: filtered again after 0.1 m of motion
 # a car's way ahead (FormationController._clear_arc_twist): sampled every CLEAR_STEP_M along
 # its arc, over its stopping distance plus CLEAR_LOOKAHEAD_M; clear when CLEAR_MARGIN_M off
 CLEAR_STEP_M = 0.02
@@ -118,7 +119,8 @@ class FormationController:
         )
         self._numba = params.kernel != "numpy"
         self._verlet = None  # (positions at the search, i, j) of the candidate pairs
-        self._verlet_cluster = None  # (that list, a cluster mask, its pairs with a member)
+        # (that list, a cluster mask, the positions then, the pairs of a member it may need)
+        self._verlet_cluster = None
         self._car = agents.car
         self.speed_mps = np.zeros(agents.n)  # car-like agents' rear-axle speeds (signed)
         self._parking = np.zeros(agents.n, dtype=int)  # cars parking: 1 forwards, 2 backwards
@@ -155,13 +157,23 @@ class FormationController:
         if local is None:
             return pairs_in_range(xy, v[1], v[2], ag.comm_range_m, self._numba)
         cluster, rows, label, horizon = local
-        kept = self._verlet_cluster
-        if kept is None or kept[0] is not v or kept[1] is not cluster:
-            mine = cluster[v[1]] | cluster[v[2]]
-            kept = self._verlet_cluster = (v, cluster, v[1][mine], v[2][mine])
         slope = float(np.sqrt(self.params.b_agent))
+        kept = self._verlet_cluster
+        if (
+            kept is None
+            or kept[0] is not v
+            or kept[1] is not cluster
+            or np.max(np.hypot(*(xy - kept[2]).T), initial=0.0) > DRIFT_SKIN_M / 2
+        ):
+            mine = cluster[v[1]] | cluster[v[2]]
+            i, j = v[1][mine], v[2][mine]
+            near = kernels.drift_pairs(
+                xy, i, j, label, ag.comm_range_m, ag.half_diagonal_m, ag.inscribed_m, slope,
+                horizon, DRIFT_SKIN_M + 2 * kernels.BOUND_SLACK_M, self._numba,
+            )  # fmt: skip
+            kept = self._verlet_cluster = (v, cluster, xy.copy(), i[near], j[near])
         return kernels.local_pairs(
-            xy, kept[2], kept[3], rows, label, ag.comm_range_m, ag.half_diagonal_m,
+            xy, kept[3], kept[4], rows, label, ag.comm_range_m, ag.half_diagonal_m,
             ag.inscribed_m, slope, horizon, self._numba,
         )  # fmt: skip
 
@@ -192,14 +204,25 @@ class FormationController:
         clearance = np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
         agent_gap, obstacle_gap = np.full(n, np.inf), np.full(n, np.inf)
 
-        close_pairs: list[tuple[int, int]] = []
         i, j, sees_ij, sees_ji = self.agent_pairs(q)
-        dist = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, clearance, agent_gap)
-        if i.size:
-            close = dist < p.mu_m
-            close_pairs = [(a, b) for a, b in zip(i[close & sees_ij], j[close & sees_ij])]
-            close_pairs += [(b, a) for a, b in zip(i[close & sees_ji], j[close & sees_ji])]
-        self._pairs = (i, j, dist)  # the pairs in range and their gaps, for step()
+        # the exact gaps of the pairs that can matter; a lower bound of the rest's
+        reach = max(np.sqrt(p.b_agent), p.mu_m)
+        exact, dist = kernels.gap_bounds(
+            q[:, :2], i, j, sees_ij, sees_ji, r, ag.inscribed_m, reach, clearance, self._numba
+        )
+        if exact.all():
+            dist = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, clearance, agent_gap)
+        else:
+            e = exact
+            dist[e] = self._pair_terms(
+                q, i[e], j[e], sees_ij[e], sees_ji[e], grad, clearance, agent_gap
+            )
+        close = dist < p.mu_m
+        ij, ji = close & sees_ij, close & sees_ji
+        # (i, j) with i seeing j closer than mu_m, both ways round, for Algorithm 1
+        close_pairs = np.vstack([np.column_stack([i[ij], j[ij]]), np.column_stack([j[ji], i[ji]])])
+        # the pairs in range, their gaps (where not exact, a lower bound), for step()
+        self._pairs = (q.copy(), i, j, dist, exact)
         # Choice: a car off the road whose slot stands still (a goal point, a parking slot)
         # looks for a lane past what blocks it (Avoidance._engage_lane); only such a car
         # uses the push without the obstacles' (_clear_arc_twist)
@@ -434,12 +457,18 @@ class FormationController:
         label = np.arange(n)
         cluster = wants < H
         if cluster.any():
-            i, j, dist = self._pairs
-            edge = (f * dist / 2 < H * np.maximum(speed[i], speed[j])) & (cluster[i] | cluster[j])
+            q_cmd, i, j, dist, exact = self._pairs
+            fast = H * np.maximum(speed[i], speed[j])
+            self._exact_gaps(q_cmd, i, j, dist, exact, ~exact & (f * dist / 2 < fast))
+            edge = (f * dist / 2 < fast) & (cluster[i] | cluster[j])
             if edge.any():
                 label = kernels.components(n, i[edge], j[edge])
                 cluster[i[edge]] = cluster[j[edge]] = True
-            budget = cross_cluster_budget(ag.comm_range_m - r - r.max(), i, j, dist, label, f)
+            horizon = ag.comm_range_m - r - r.max()
+            if not exact.all():
+                lazy = kernels.cross_least(i, j, dist, exact, label, horizon)
+                self._exact_gaps(q_cmd, i, j, dist, exact, lazy)
+            budget = cross_cluster_budget(horizon, i, j, dist, label, f)
             budget[~cluster] = np.inf
         tau = np.zeros(n)  # each agent's clock within the macro step
         used = np.zeros(n)  # how far its points have moved in it (the budget spent)
@@ -464,6 +493,17 @@ class FormationController:
             speed, twist = self._speeds(q, cmd, rows, obstacles)
             bound = guard_bound(cmd.clearance_m, f)
             wants = self._wants(bound, speed, cmd)
+
+    def _exact_gaps(self, q, i, j, dist, exact, which):
+        """The exact gaps of the pairs ``which`` (a mask) at q, into dist and exact (in place):
+        for those whose lower bound from :meth:`command` could decide a cluster's edge or
+        budget."""
+        if which.any():
+            ag = self.agents
+            dist[which] = agent_pairs_distance(
+                q, ag.length_m, ag.width_m, i[which], j[which], self._numba
+            ).dist
+            exact[which] = True
 
     def _wants(self, bound, speed, cmd: Command):
         """The sub-step each agent asks for: its guard bound over its speed, and at most its

@@ -308,7 +308,7 @@ def pairs_in_range(xy, i, j, comm_range_m, use_numba=True):
 
 
 # slack on the bounds of local_pairs (rounding in the exact distance; gaps are metres)
-_BOUND_SLACK_M = 1e-9
+BOUND_SLACK_M = 1e-9
 
 
 def _local_pairs(x, y, ii, jj, rows, label, comm, r, half_w, slope_m, horizon):
@@ -336,7 +336,7 @@ def _local_pairs(x, y, ii, jj, rows, label, comm, r, half_w, slope_m, horizon):
     for k in range(m):
         if keep[k]:
             a, b = ii[k], jj[k]
-            lb = centre[k] - r[a] - r[b] - _BOUND_SLACK_M  # at least the circumscribed gap
+            lb = centre[k] - r[a] - r[b] - BOUND_SLACK_M  # at least the circumscribed gap
             near = lb < slope_m
             least = label[a] == label[b] and (lb <= ub[a] or lb <= ub[b])
             keep[k] = near or least
@@ -368,6 +368,131 @@ def local_pairs(xy, i, j, rows, label, comm_range_m, half_diagonal_m, inscribed_
     i, j, sij, sji = pairs_in_range(xy, i, j, comm_range_m, use_numba=False)
     mine = rows[i] | rows[j]
     return i[mine], j[mine], sij[mine], sji[mine]
+
+
+def _drift_pairs(x, y, ii, jj, label, comm, r, half_w, slope_m, horizon, drift_m):
+    m = ii.shape[0]
+    keep = np.zeros(m, dtype=np.bool_)
+    centre = np.zeros(m)
+    ub = horizon.copy()
+    for k in range(m):  # the least same-label gaps that stay in range, as upper bounds
+        a, b = ii[k], jj[k]
+        d = math.hypot(x[b] - x[a], y[b] - y[a])
+        centre[k] = d
+        if label[a] == label[b] and d + drift_m <= max(comm[a], comm[b]):
+            u = max(d - half_w[a] - half_w[b], 0.0) + drift_m
+            ub[a] = min(ub[a], u)
+            ub[b] = min(ub[b], u)
+    for k in range(m):
+        a, b = ii[k], jj[k]
+        lb = centre[k] - r[a] - r[b] - BOUND_SLACK_M - drift_m
+        near = lb < slope_m
+        least = label[a] == label[b] and (lb <= ub[a] or lb <= ub[b])
+        keep[k] = near or least
+    return keep
+
+
+def drift_pairs(xy, i, j, label, comm_range_m, half_diagonal_m, inscribed_m, slope_m,
+                horizon_m, drift_m, use_numba=True):  # fmt: skip
+    """Of the candidate pairs (i, j), those :func:`local_pairs` may keep while no pair's
+    centre distance has changed by more than ``drift_m`` from its value at xy, for any
+    ``rows`` made of whole labels (a cluster's members share their clock): the rest stay out
+    of beta's reach and farther than a least same-label gap of either agent, by the same
+    bounds (an agent's least gap grows by at most drift_m: its pairs that stay in range).
+    A mask over the candidates; all True without numba (local_pairs then looks at every
+    pair in range)."""
+    if not (use_numba and HAVE_NUMBA):
+        return np.ones(len(i), dtype=bool)
+    return _drift_pairs(
+        np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]),
+        np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64),
+        np.asarray(label, dtype=np.int64), np.asarray(comm_range_m, dtype=np.float64),
+        np.asarray(half_diagonal_m, float), np.asarray(inscribed_m, dtype=np.float64),
+        float(slope_m), np.asarray(horizon_m, dtype=np.float64), float(drift_m),
+    )  # fmt: skip
+
+
+def _gap_bounds(x, y, ii, jj, sees_ij, sees_ji, r, half_w, reach_m, horizon):
+    m = ii.shape[0]
+    lb = np.zeros(m)
+    exact = np.zeros(m, dtype=np.bool_)
+    seen = horizon.copy()  # upper bounds of the least gap each sees, and of all its pairs'
+    least = np.full(horizon.shape[0], np.inf)
+    for k in range(m):
+        a, b = ii[k], jj[k]
+        d = math.hypot(x[b] - x[a], y[b] - y[a])
+        lb[k] = d - r[a] - r[b] - BOUND_SLACK_M
+        u = max(d - half_w[a] - half_w[b], 0.0)
+        least[a] = min(least[a], u)
+        least[b] = min(least[b], u)
+        if sees_ij[k]:
+            seen[a] = min(seen[a], u)
+        if sees_ji[k]:
+            seen[b] = min(seen[b], u)
+    for k in range(m):
+        a, b = ii[k], jj[k]
+        g = lb[k]
+        exact[k] = (
+            g < reach_m
+            or g <= least[a]
+            or g <= least[b]
+            or (sees_ij[k] and g <= seen[a])
+            or (sees_ji[k] and g <= seen[b])
+        )
+    return exact, lb
+
+
+def gap_bounds(xy, i, j, sees_ij, sees_ji, half_diagonal_m, inscribed_m, reach_m, horizon_m,
+               use_numba=True):  # fmt: skip
+    """Which of the pairs in range (i, j, i sees j, j sees i) need their exact gap for the
+    command (FormationController.command), and a lower bound of every pair's gap (the
+    circumscribed circles'): (exact, lb). Exact where the gap may be below ``reach_m`` (beta's
+    slope and Algorithm 1's mu_m), or may be the least gap of one of the two (of its pairs,
+    or of those it sees, at most its ``horizon_m``): the gap lies between the circumscribed
+    and the inscribed circles' gaps (as in :func:`local_pairs`). Every gradient term, close
+    pair and least gap is then that of all the pairs. Without numba: every pair exact."""
+    if not (use_numba and HAVE_NUMBA):
+        return np.ones(len(i), dtype=bool), np.full(len(i), -np.inf)
+    return _gap_bounds(
+        np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]),
+        np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64),
+        np.asarray(sees_ij, dtype=np.bool_), np.asarray(sees_ji, dtype=np.bool_),
+        np.asarray(half_diagonal_m, float), np.asarray(inscribed_m, dtype=np.float64),
+        float(reach_m), np.asarray(horizon_m, dtype=np.float64),
+    )  # fmt: skip
+
+
+def _cross_least(ii, jj, gap, exact, label, horizon):
+    m = ii.shape[0]
+    least = horizon.copy()
+    for k in range(m):
+        a, b = ii[k], jj[k]
+        if exact[k] and label[a] != label[b]:
+            least[a] = min(least[a], gap[k])
+            least[b] = min(least[b], gap[k])
+    need = np.zeros(m, dtype=np.bool_)
+    for k in range(m):
+        a, b = ii[k], jj[k]
+        if not exact[k] and label[a] != label[b]:
+            need[k] = gap[k] <= least[a] or gap[k] <= least[b]
+    return need
+
+
+def cross_least(i, j, gap, exact, label, horizon_m):
+    """Of the pairs (i, j) whose ``gap`` is only a lower bound (not ``exact``), those between
+    two labels that may hold the least such gap of i or j (at most its ``horizon_m``): the
+    pairs whose exact gap the cross-cluster budget needs."""
+    if not HAVE_NUMBA:
+        cross = label[i] != label[j]
+        least = np.array(horizon_m, dtype=float)
+        np.minimum.at(least, i[cross & exact], gap[cross & exact])
+        np.minimum.at(least, j[cross & exact], gap[cross & exact])
+        return ~exact & cross & ((gap <= least[i]) | (gap <= least[j]))
+    return _cross_least(
+        np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64),
+        np.asarray(gap, dtype=np.float64), np.asarray(exact, dtype=np.bool_),
+        np.asarray(label, dtype=np.int64), np.asarray(horizon_m, dtype=np.float64),
+    )  # fmt: skip
 
 
 def _components(n, i, j):
@@ -413,6 +538,9 @@ if HAVE_NUMBA:
     _components = _jit(_components)
     _pairs_in_range = _jit(_pairs_in_range)
     _local_pairs = _jit(_local_pairs)
+    _drift_pairs = _jit(_drift_pairs)
+    _gap_bounds = _jit(_gap_bounds)
+    _cross_least = _jit(_cross_least)
     _scatter_min = _jit(_scatter_min)
     _accumulate = _jit(_accumulate)
     _point_rect2 = _jit(_point_rect2)
