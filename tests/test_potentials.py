@@ -311,3 +311,29 @@ def test_wrap_angle_explicit():
     )
     np.testing.assert_allclose(wrap_angle(a), expected, atol=1e-14)
     assert wrap_angle(a).shape == a.shape
+
+
+@pytest.mark.parametrize("p", [1, 2, 3, 4, 6])
+def test_the_compiled_repulsion_slope_is_the_numpy_one(p):
+    # kernels.repulsion_slope (compiled) against potentials.repulsion's slope: bit for bit
+    # for p = 1 and 2 (the default: only +, -, * and /, the same operations in the same
+    # order), within rounding for the higher orders (numpy's power against libm's pow);
+    # zero from sqrt(b) on, the floor of 1e-6 m below it, over gaps across the whole range
+    from rect_platoon.core import kernels
+
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(p)
+    for k, a, b in [(1e-5, 0.0, 0.5), (1e-3, 0.1, 2.0), (2.0, 0.0, 0.09), (1.0, 0.04, 0.05)]:
+        edges = [0.0, 1e-7, 1e-6, math.sqrt(a), math.sqrt(b), np.nextafter(math.sqrt(b), 0)]
+        d = np.concatenate([rng.uniform(0, 1.2 * math.sqrt(b), 5000), rng.uniform(0, 1e-5, 500),
+                            edges])  # fmt: skip
+        got = kernels.repulsion_slope(d, k, a, b, p)
+        want = np.zeros(len(d))
+        near = d < math.sqrt(b)
+        want[near] = repulsion(d[near], k, a, b, p)[1]
+        if p <= 2:
+            assert np.array_equal(got.view(np.int64), want.view(np.int64))
+        else:
+            np.testing.assert_allclose(got, want, rtol=1e-14, atol=0)
+        assert np.all(got[~near] == 0) and np.all(got[near] < 0)

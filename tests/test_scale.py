@@ -297,9 +297,7 @@ def _pair_sums(q, length, width, i, j, sij, sji, label, horizon, p: ControlParam
     if len(i):
         pd = rect_rect_distance(q[i, 0], q[i, 1], q[i, 2], length[i], width[i],
                                 q[j, 0], q[j, 1], q[j, 2], length[j], width[j])  # fmt: skip
-        slope = controller_module._repulsion_slope(
-            pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order
-        )
+        slope = kernels.repulsion_slope(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
         kernels.accumulate_pairs(i, j, sij, sji, pd.dist, slope, pd.grad_i, pd.grad_j, grad,
                                  np.full(n, np.inf), gap, use_numba=False)  # fmt: skip
         same = label[i] == label[j]
@@ -381,8 +379,8 @@ def test_the_commands_pairs_without_exact_gaps_change_nothing():
             pd = rect_rect_distance(q[i[k], 0], q[i[k], 1], q[i[k], 2], length[i[k]],
                                     width[i[k]], q[j[k], 0], q[j[k], 1], q[j[k], 2],
                                     length[j[k]], width[j[k]])  # fmt: skip
-            slope = controller_module._repulsion_slope(
-                pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order
+            slope = kernels.repulsion_slope(
+                pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order, use_numba=False
             )
             kernels.accumulate_pairs(i[k], j[k], sij[k], sji[k], pd.dist, slope, pd.grad_i,
                                      pd.grad_j, grad, seen, gap, use_numba=False)  # fmt: skip

@@ -51,7 +51,7 @@ from .kernels import (
 )
 from .model import Agents, ControlParams, Obstacles
 from .neighbours import neighbour_pairs, obstacle_candidates
-from .potentials import repulsion, wrap_angle
+from .potentials import wrap_angle
 from .vehicle import (
     KEEP_GEAR_GAP_M,
     arc_motion,
@@ -284,7 +284,9 @@ class FormationController:
         if not i.size:
             return np.zeros(0)
         pd = agent_pairs_distance(q, ag.length_m, ag.width_m, i, j, self._numba)
-        dbeta = _repulsion_slope(pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order)
+        dbeta = kernels.repulsion_slope(
+            pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order, self._numba
+        )
         # [29]: beta_ij enters phi once; each agent descends it w.r.t. its own pose
         accumulate_pairs(
             i, j, sees_ij, sees_ji, pd.dist, dbeta, pd.grad_i, pd.grad_j, grad, clearance, gap,
@@ -351,8 +353,8 @@ class FormationController:
                 )
             if not ai.size:
                 continue
-            dtheta = _repulsion_slope(
-                od.dist, p.k_obstacle, p.a_obstacle, p.b_obstacle, p.smooth_order
+            dtheta = kernels.repulsion_slope(
+                od.dist, p.k_obstacle, p.a_obstacle, p.b_obstacle, p.smooth_order, self._numba
             )  # [32]
             np.add.at(grad, ai, dtheta[:, None] * od.grad_i)
             scatter_min(clearance, ai, od.dist)
@@ -894,16 +896,6 @@ def guard_bound(gap_m, guard_fraction) -> np.ndarray:
     at least 0 (the module docstring's b_i)."""
     gap = np.asarray(gap_m, dtype=float)
     return np.maximum(np.minimum(guard_fraction * gap, gap - GUARD_FLOOR_M), 0.0) / 2
-
-
-def _repulsion_slope(d, k, a, b, p):
-    """d(beta)/dd of [29] (or [32]), evaluated only where it is not zero: beta vanishes, with
-    its slope, at gaps of sqrt(b) and more (most pairs in range)."""
-    out = np.zeros(len(d))
-    near = d < np.sqrt(b)
-    if near.any():
-        _, out[near] = repulsion(d[near], k, a, b, p)
-    return out
 
 
 def warm_up(params: ControlParams) -> None:

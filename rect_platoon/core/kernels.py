@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from .geometry import PairDistance, rect_rect_distance
+from .potentials import _step_coefficients, repulsion
 
 try:
     import numba
@@ -495,6 +496,55 @@ def cross_least(i, j, gap, exact, label, horizon_m):
     )  # fmt: skip
 
 
+def _power(x, p):
+    """x ** p as numpy's power does it for an int p: squares and p = 1 exactly, others by pow."""
+    if p == 1:
+        return x
+    if p == 2:
+        return x * x
+    return math.pow(x, float(p))
+
+
+def _repulsion_slope(d, k, a, b, p, coef, norm):
+    out = np.zeros(d.shape[0])
+    reach = math.sqrt(b)
+    for m in range(d.shape[0]):
+        if not d[m] < reach:
+            continue
+        x = max(d[m], 1e-6)  # potentials.repulsion, operation for operation
+        delta = x * x
+        u = min(max((delta - a) / (b - a), 0.0), 1.0)
+        lo = min(u, 1.0 - u)
+        value = coef[-1] + lo * 0
+        for c in range(coef.shape[0] - 2, -1, -1):
+            value = coef[c] + value * lo
+        h_lo = value / norm
+        h = h_lo if u <= 0.5 else 1.0 - h_lo
+        w = (delta - a) / (b - a)
+        dh = 0.0
+        if w > 0 and w < 1:
+            wc = min(max(w, 0.0), 1.0)
+            dh = _power(wc, p) * _power(1 - wc, p) / norm / (b - a)
+        d_value_d_delta = k * (-dh * delta - (1.0 - h)) / (delta * delta)
+        out[m] = 2.0 * x * d_value_d_delta
+    return out
+
+
+def repulsion_slope(d, k, a, b, p, use_numba=True):
+    """d(beta)/dd of [29] (or [32]) at the gaps d, zero from sqrt(b) on (beta vanishes there,
+    with its slope: most pairs in range): potentials.repulsion's slope, the same operations
+    in the same order, compiled (tests/test_potentials.py checks the two agree bit for bit)."""
+    d = np.asarray(d, dtype=np.float64)
+    if use_numba and HAVE_NUMBA:
+        coef, norm = _step_coefficients(p)
+        return _repulsion_slope(d, float(k), float(a), float(b), int(p), coef, norm)
+    out = np.zeros(len(d))
+    near = d < np.sqrt(b)
+    if near.any():
+        _, out[near] = repulsion(d[near], k, a, b, p)
+    return out
+
+
 def _components(n, i, j):
     """Union-find over the edges (i[k], j[k]) of n nodes: each node's root."""
     parent = np.arange(n)
@@ -539,6 +589,8 @@ if HAVE_NUMBA:
     _pairs_in_range = _jit(_pairs_in_range)
     _local_pairs = _jit(_local_pairs)
     _drift_pairs = _jit(_drift_pairs)
+    _power = _jit(_power)
+    _repulsion_slope = _jit(_repulsion_slope)
     _gap_bounds = _jit(_gap_bounds)
     _cross_least = _jit(_cross_least)
     _scatter_min = _jit(_scatter_min)
