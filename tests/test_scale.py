@@ -530,3 +530,38 @@ def test_pruned_pairs_give_the_same_runs_bit_for_bit(monkeypatch, speed, turn):
             for x, y in zip(sa[:1] + sa[2:], sb[:1] + sb[2:]):
                 np.testing.assert_array_equal(x, y)
     assert substeps > 25 * len(cases) * 4  # the crowds did sub-step
+
+
+def test_the_compiled_guarded_move_is_the_numpy_one():
+    # kernels.guarded_move compiled against its numpy path, bit for bit: random errors,
+    # references, rho, sub-steps (zero ones too), repulsion, limits (inf included) and
+    # bounds (negative ones too), agents in and out of the rows; and the move keeps its
+    # limits and its guard
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(41)
+    for trial in range(300):
+        n = int(rng.integers(1, 40))
+        err = rng.normal(scale=rng.choice([0.01, 1.0, 100.0]), size=(n, 3))
+        gain = np.array([1.0, 1.0, rng.uniform(0.1, 3.0)])
+        tracking = rng.random(n) < 0.5
+        ref_rate = rng.normal(size=(n, 3))
+        rho = rng.choice([0.0, 1.0], n)
+        h = rng.uniform(0, 0.05, n) * (rng.random(n) < 0.9)
+        repulse = rng.normal(scale=rng.choice([0.1, 10.0, 300.0]), size=(n, 3))
+        speed = np.where(rng.random(n) < 0.2, np.inf, rng.uniform(0.5, 10.0, n))
+        turn = np.where(rng.random(n) < 0.3, np.inf, rng.uniform(0.2, 3.0, n))
+        bound = rng.uniform(-0.01, 0.2, n)
+        r = rng.uniform(0.3, 6.0, n)
+        rows = rng.random(n) < 0.8
+        args = (err, gain, tracking, ref_rate, rho, h, repulse, speed, turn, bound, r, rows)
+        dq, s = kernels.guarded_move(*args)
+        dq_np, s_np = kernels.guarded_move(*args, use_numba=False)
+        assert np.array_equal(dq.view(np.int64), dq_np.view(np.int64))
+        assert np.array_equal(s.view(np.int64), s_np.view(np.int64))
+        assert np.all(s <= np.maximum(bound, 0.0)) and np.all(dq[~rows] == 0)
+        moving = h > 0  # (inf x 0: a zero sub-step moves nothing)
+        assert np.all(dq[~moving] == 0)
+        reach, turned = speed[moving] * h[moving], turn[moving] * h[moving]
+        assert np.all(np.hypot(dq[moving, 0], dq[moving, 1]) <= reach * (1 + 1e-12))
+        assert np.all(np.abs(dq[moving, 2]) <= turned)

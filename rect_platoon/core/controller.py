@@ -537,39 +537,20 @@ class FormationController:
         no point of agent i moves farther than bound_i. Returns how far each agent's points
         moved at most (its guard's s_i; 0 outside rows)."""
         ag, car = self.agents, self._car
-        r = ag.half_diagonal_m
-        h = np.where(rows, h, 0.0)
-        gain = self._gain
-        # the goal term, exact for a reference moving linearly over the sub-step
-        # (escape points stand still), plus Euler repulsion; zero where rho = 0
+        # the goal term, exact for a reference moving linearly over the sub-step (escape
+        # points stand still), Euler repulsion, the limits and the guard (kernels.guarded_move)
         err = q - cmd.q_ref
         err[:, 2] = wrap_angle(err[:, 2])
-        d_ref = np.where(cmd.tracking[:, None], ref_rate * h[:, None], 0.0)
-        dq = d_ref - (1.0 - np.exp(-gain * h[:, None])) * err
-        dq = cmd.rho[:, None] * dq + h[:, None] * cmd.repulse
-        # per-agent speed and turn-rate limits
-        reach = np.multiply(ag.max_speed_mps, h, out=np.zeros(len(h)), where=h > 0)
-        lin = np.hypot(dq[:, 0], dq[:, 1])
-        over = lin > reach
-        if over.any():
-            dq[over, :2] *= (reach[over] / lin[over])[:, None]
-        turn = np.multiply(ag.max_turn_rate_radps, h, out=np.zeros(len(h)), where=h > 0)
-        dq[:, 2] = np.minimum(np.maximum(dq[:, 2], -turn), turn)
-        # the guard: no point of agent i moves farther than bound_i
-        bound = np.maximum(bound, 0.0)
-        s = np.hypot(dq[:, 0], dq[:, 1]) + np.abs(dq[:, 2]) * r
-        over = s > bound
-        if over.any():
-            dq[over] *= (bound[over] / s[over])[:, None]
-            s[over] = bound[over]
-        dq[~rows] = 0.0
-        s[~rows] = 0.0
+        dq, s = kernels.guarded_move(
+            err, self._gain, cmd.tracking, ref_rate, cmd.rho, h, cmd.repulse, ag.max_speed_mps,
+            ag.max_turn_rate_radps, bound, ag.half_diagonal_m, rows, self._numba,
+        )  # fmt: skip
         cars = car & rows
         if cars.any():
             dq[cars] = 0.0
             v_want, kappa = twist
             q[cars], s[cars] = self._car_motion(
-                t[cars], q[cars], h[cars], v_want, kappa, bound[cars], cars
+                t[cars], q[cars], h[cars], v_want, kappa, np.maximum(bound[cars], 0.0), cars
             )
         q += dq
         return s

@@ -545,6 +545,85 @@ def repulsion_slope(d, k, a, b, p, use_numba=True):
     return out
 
 
+def _np_max(x, y):
+    """np.maximum of two floats: y where they are equal (the sign of a zero), NaN kept."""
+    return x if x > y or x != x else y
+
+
+def _np_min(x, y):
+    """np.minimum of two floats: y where they are equal (the sign of a zero), NaN kept."""
+    return x if x < y or x != x else y
+
+
+def _guarded_move(err, decay, tracking, ref_rate, rho, h, repulse, max_speed, max_turn, bound,
+                  r, rows):  # fmt: skip
+    n = err.shape[0]
+    dq = np.zeros((n, 3))
+    s = np.zeros(n)
+    for a in range(n):
+        if not rows[a]:
+            continue
+        ha = h[a]
+        for c in range(3):
+            d_ref = ref_rate[a, c] * ha if tracking[a] else 0.0
+            step = d_ref - (1.0 - decay[a, c]) * err[a, c]
+            dq[a, c] = rho[a] * step + ha * repulse[a, c]
+        reach = max_speed[a] * ha if ha > 0 else 0.0
+        lin = math.hypot(dq[a, 0], dq[a, 1])
+        if lin > reach:
+            f = reach / lin
+            dq[a, 0] *= f
+            dq[a, 1] *= f
+        turn = max_turn[a] * ha if ha > 0 else 0.0
+        dq[a, 2] = _np_min(_np_max(dq[a, 2], -turn), turn)
+        b = _np_max(bound[a], 0.0)
+        sa = math.hypot(dq[a, 0], dq[a, 1]) + abs(dq[a, 2]) * r[a]
+        if sa > b:
+            f = b / sa
+            dq[a, 0] *= f
+            dq[a, 1] *= f
+            dq[a, 2] *= f
+            sa = b
+        s[a] = sa
+    return dq, s
+
+
+def guarded_move(err, gain, tracking, ref_rate, rho, h, repulse, max_speed, max_turn, bound, r,
+                 rows, use_numba=True):  # fmt: skip
+    """The holonomic move of FormationController._move over sub-steps h (n,) of the agents
+    ``rows``: the goal term exact for a reference moving linearly (escape points stand still),
+    Euler repulsion, the speed and turn-rate limits, then the guard (no point farther than
+    bound). Returns (dq (n, 3), s (n,): how far each agent's points move at most); zero
+    outside rows. Compiled, the same operations in the same order as the numpy path."""
+    h = np.where(rows, h, 0.0)
+    decay = np.exp(-gain * h[:, None])
+    if use_numba and HAVE_NUMBA:
+        return _guarded_move(
+            err, decay, np.asarray(tracking, dtype=np.bool_), np.asarray(ref_rate, float), rho,
+            h, repulse, np.asarray(max_speed, float), np.asarray(max_turn, float),
+            np.asarray(bound, float), np.asarray(r, float), np.asarray(rows, dtype=np.bool_),
+        )  # fmt: skip
+    d_ref = np.where(tracking[:, None], ref_rate * h[:, None], 0.0)
+    dq = d_ref - (1.0 - decay) * err
+    dq = rho[:, None] * dq + h[:, None] * repulse
+    reach = np.multiply(max_speed, h, out=np.zeros(len(h)), where=h > 0)
+    lin = np.hypot(dq[:, 0], dq[:, 1])
+    over = lin > reach
+    if over.any():
+        dq[over, :2] *= (reach[over] / lin[over])[:, None]
+    turn = np.multiply(max_turn, h, out=np.zeros(len(h)), where=h > 0)
+    dq[:, 2] = np.minimum(np.maximum(dq[:, 2], -turn), turn)
+    bound = np.maximum(bound, 0.0)
+    s = np.hypot(dq[:, 0], dq[:, 1]) + np.abs(dq[:, 2]) * r
+    over = s > bound
+    if over.any():
+        dq[over] *= (bound[over] / s[over])[:, None]
+        s[over] = bound[over]
+    dq[~rows] = 0.0
+    s[~rows] = 0.0
+    return dq, s
+
+
 def _components(n, i, j):
     """Union-find over the edges (i[k], j[k]) of n nodes: each node's root."""
     parent = np.arange(n)
@@ -590,6 +669,9 @@ if HAVE_NUMBA:
     _local_pairs = _jit(_local_pairs)
     _drift_pairs = _jit(_drift_pairs)
     _power = _jit(_power)
+    _np_max = _jit(_np_max)
+    _np_min = _jit(_np_min)
+    _guarded_move = _jit(_guarded_move)
     _repulsion_slope = _jit(_repulsion_slope)
     _gap_bounds = _jit(_gap_bounds)
     _cross_least = _jit(_cross_least)
