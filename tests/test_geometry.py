@@ -790,3 +790,39 @@ def test_sweep_separation_over_arrays_is_the_scalar_one_each():
     assert together.shape == (n,)
     assert np.array_equal(together, np.array(one_by_one))
     assert (together > 0).any() and (together <= 0).any()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_least_gaps_is_the_least_of_every_pairs_gap(seed):
+    # kernels.least_gaps (the candidates of Algorithm 1's make-room search against their
+    # neighbours): compiled, the least of kernels.pair_distance's gaps bit for bit; by numpy,
+    # of rect_rect_distance's; the two within rounding; against shapely: the gap, or an
+    # overlap (negative); inf with nothing to be near
+    from rect_platoon.core import kernels
+
+    rng = np.random.default_rng(seed)
+    for _ in range(50):
+        k, n = int(rng.integers(1, 20)), int(rng.integers(1, 30))
+        cx, cy = rng.uniform(-8, 8, k), rng.uniform(-8, 8, k)
+        phi, length, width = rng.uniform(-4, 4), rng.uniform(0.5, 12), rng.uniform(0.3, 3)
+        x, y, p = rng.uniform(-10, 10, n), rng.uniform(-10, 10, n), rng.uniform(-4, 4, n)
+        lengths, widths = rng.uniform(0.5, 12, n), rng.uniform(0.3, 3, n)
+        args = (cx, cy, phi, length, width, x, y, p, lengths, widths)
+        want = rect_rect_distance(cx[:, None], cy[:, None], phi, length, width, x, y, p,
+                                  lengths, widths).dist.min(axis=1)  # fmt: skip
+        got = kernels.least_gaps(*args)
+        assert np.array_equal(kernels.least_gaps(*args, use_numba=False), want)
+        if kernels.HAVE_NUMBA:
+            pairs = kernels.pair_distance(cx[:, None], cy[:, None], *args[2:]).dist
+            assert np.array_equal(got, pairs.min(axis=1))
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+        shapes = list(_polys(np.column_stack([x, y, p, lengths, widths])))
+        for a in range(k):
+            mine = _polys([[cx[a], cy[a], phi, length, width]])[0]
+            apart = [s for s in shapes if not s.intersects(mine)]
+            if len(apart) == n:
+                assert got[a] == pytest.approx(min(mine.distance(s) for s in apart), abs=1e-9)
+            else:
+                assert got[a] < 1e-9
+    assert np.all(np.isinf(kernels.least_gaps([0.0, 1.0], [0.0, 0.0], 0.0, 3.0, 1.0,
+                                              *([np.zeros(0)] * 5))))  # fmt: skip

@@ -108,10 +108,8 @@ class _Shapes:
             return kernels.vertices1(x, y, phi, length, width, inflate)
         return vertices(x, y, phi, length, width, inflate=inflate)
 
-    def rect_rect(self, *args) -> np.ndarray:
-        if self.compiled:
-            return kernels.pair_distance(*args).dist
-        return rect_rect_distance(*args).dist
+    def least_gaps(self, *args) -> np.ndarray:
+        return kernels.least_gaps(*args, use_numba=self.compiled)
 
 
 @dataclass
@@ -681,26 +679,31 @@ class Avoidance:
         p = q[i, :2]
         ang = np.arange(16) * np.pi / 8
         ring = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
-        near = np.hypot(q[:, 0] - p[0], q[:, 1] - p[1]) <= agents.comm_range_m[i]
+        centre = np.hypot(q[:, 0] - p[0], q[:, 1] - p[1])
+        near = centre <= agents.comm_range_m[i]
         near[i] = False
-        others = np.flatnonzero(near)
+        seen = np.flatnonzero(near)
         h = qf[i, 2]
         L, W = self.length[i], self.width[i]
+        # a neighbour whose circumscribed circle stays eta / 2 off every candidate's cannot
+        # make one fail (the clearances only decide ok below)
+        reach = centre[seen] - self.half_diag[seen] - self.half_diag[i] - self.params.eta_m / 2
         room = None
         for radius in (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0):
             cand = p + radius * ring
             clear = np.full(len(cand), np.inf)
+            others = seen[reach <= radius + 1e-9]
             if others.size:  # every candidate against every neighbour at once
-                cx, ck = cand[:, None, 0], cand[:, None, 1]
-                d = self._geo.rect_rect(
-                    cx, ck, h, L, W, q[others, 0], q[others, 1], q[others, 2],
+                d = self._geo.least_gaps(
+                    cand[:, 0], cand[:, 1], h, L, W, q[others, 0], q[others, 1], q[others, 2],
                     agents.length_m[others], agents.width_m[others],
                 )  # fmt: skip
-                clear = np.minimum(clear, d.min(axis=1))
+                clear = np.minimum(clear, d)
             if len(obstacles.rects):
                 o = obstacles.rects
-                d = self._geo.rect_rect(cand[:, None, 0], cand[:, None, 1], h, L, W, *o.T)
-                clear = np.minimum(clear, d.min(axis=1))
+                clear = np.minimum(
+                    clear, self._geo.least_gaps(cand[:, 0], cand[:, 1], h, L, W, *o.T)
+                )
             if len(obstacles.circles):
                 c = obstacles.circles
                 d = rect_circle_distance(cand[:, None, 0], cand[:, None, 1], h, L, W, *c.T).dist

@@ -128,6 +128,40 @@ def _rect_rect_all(xi, yi, pi, bi, ai, xj, yj, pj, bj, aj):
     return out
 
 
+def _least_gaps(cx, cy, phi, b, a, x, y, p, bj, aj):
+    """The least gap of each rectangle (cx[k], cy[k], phi, b, a) to the rectangles (x, y, p,
+    bj, aj): rect_rect_distance's min over them, each cos and sin taken once."""
+    out = np.empty((1, 7))
+    least = np.full(cx.shape[0], np.inf)
+    ci, si = math.cos(phi), math.sin(phi)
+    cj, sj = np.empty(x.shape[0]), np.empty(x.shape[0])
+    for o in range(x.shape[0]):
+        cj[o], sj[o] = math.cos(p[o]), math.sin(p[o])
+    for k in range(cx.shape[0]):
+        for o in range(x.shape[0]):
+            _rect_rect(cx[k], cy[k], ci, si, b, a, x[o], y[o], cj[o], sj[o], bj[o], aj[o], out, 0)
+            least[k] = min(least[k], out[0, 0])
+    return least
+
+
+def least_gaps(cx, cy, phi, length, width, x, y, p, lengths, widths, use_numba=True):
+    """The least gap of each of the rectangles at (cx[k], cy[k]) with one heading phi and one
+    size (length, width) to the rectangles (x, y, p, lengths, widths) (n,): (k,), inf where
+    there are none. Compiled when numba is there (the numpy path: rect_rect_distance of every
+    pair, then the least)."""
+    cx, cy = np.asarray(cx, dtype=np.float64), np.asarray(cy, dtype=np.float64)
+    if not len(x):
+        return np.full(len(cx), np.inf)
+    if not (use_numba and HAVE_NUMBA):
+        d = rect_rect_distance(cx[:, None], cy[:, None], phi, length, width, x, y, p, lengths,
+                               widths).dist  # fmt: skip
+        return d.min(axis=1)
+    return _least_gaps(
+        cx, cy, float(phi), float(length), float(width),
+        *(np.ascontiguousarray(v, dtype=np.float64) for v in (x, y, p, lengths, widths)),
+    )  # fmt: skip
+
+
 def _rect_rect_pairs(x, y, phi, b, a, ii, jj):
     """Pairs (ii[k], jj[k]) of one set of rectangles; each cos and sin is taken once."""
     c, s = np.cos(phi), np.sin(phi)
@@ -683,6 +717,7 @@ if HAVE_NUMBA:
     _edge_normal = _jit(_edge_normal)
     _rect_rect = _jit(_rect_rect)
     _rect_rect_all = _jit(_rect_rect_all)
+    _least_gaps = _jit(_least_gaps)
     _rect_rect_pairs = _jit(_rect_rect_pairs)
     _point_segment1 = _jit(_point_segment1)
     point_rect_dist1 = _jit(point_rect_dist1)
