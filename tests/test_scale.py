@@ -346,6 +346,19 @@ def test_a_clusters_sub_step_leaves_out_only_pairs_that_change_nothing():
     assert dropped > 1000
 
 
+def _random_crowd(rng):
+    """A crowded random layout of rectangles of mixed sizes (wider than long too): n, poses,
+    lengths, widths, ranges, half-diagonals and the least gaps' start (an agent's horizon)."""
+    n = int(rng.integers(2, 60))
+    side = float(rng.uniform(4.0, 30.0))
+    q = np.column_stack([rng.uniform(0, side, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
+    length = rng.uniform(0.5, 12.0, n)
+    width = rng.uniform(0.3, 3.0, n) * rng.choice([1.0, 4.0], n)
+    comm = rng.uniform(3.0, 15.0, n)
+    horizon = rng.uniform(0.5, 15.0, n)
+    return n, q, length, width, comm, np.hypot(length, width) / 2, horizon
+
+
 def test_the_commands_pairs_without_exact_gaps_change_nothing():
     # kernels.gap_bounds against every pair in range: the gradient of [29], the least gap
     # each agent sees (from its horizon) and of all its pairs, and the pairs closer than
@@ -357,14 +370,7 @@ def test_the_commands_pairs_without_exact_gaps_change_nothing():
     reach = max(np.sqrt(p.b_agent), p.mu_m)
     dropped = 0
     for trial in range(150):
-        n = int(rng.integers(2, 60))
-        side = float(rng.uniform(4.0, 30.0))
-        q = np.column_stack([rng.uniform(0, side, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
-        length = rng.uniform(0.5, 12.0, n)
-        width = rng.uniform(0.3, 3.0, n) * rng.choice([1.0, 4.0], n)
-        comm = rng.uniform(3.0, 15.0, n)
-        r = np.hypot(length, width) / 2
-        horizon = rng.uniform(0.5, 15.0, n)  # the least gaps' start (comm and sensing)
+        n, q, length, width, comm, r, horizon = _random_crowd(rng)
         i, j, _ = neighbour_pairs(q[:, :2], float(comm.max()) + 1.0)
         i, j, sij, sji = kernels.pairs_in_range(q[:, :2], i, j, comm, use_numba=False)
         if trial % 2:  # who sees whom at random (one at least)
@@ -407,15 +413,8 @@ def test_a_clusters_pair_list_holds_every_pair_its_sub_steps_need_until_it_is_re
     slope = np.sqrt(p.b_agent)
     dropped = 0
     for trial in range(200):
-        n = int(rng.integers(2, 60))
-        side = float(rng.uniform(4.0, 30.0))
-        q = np.column_stack([rng.uniform(0, side, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
-        length = rng.uniform(0.5, 12.0, n)
-        width = rng.uniform(0.3, 3.0, n) * rng.choice([1.0, 4.0], n)
-        comm = rng.uniform(3.0, 15.0, n)
-        r = np.hypot(length, width) / 2
+        n, q, length, width, comm, r, horizon = _random_crowd(rng)
         inscribed = np.minimum(length, width) / 2
-        horizon = rng.uniform(0.5, 15.0, n)  # the least gaps' start (comm and sensing)
         label = rng.integers(0, 3, n)
         i, j, _ = neighbour_pairs(q[:, :2], float(comm.max()) + 1.0)
         keep = kernels.drift_pairs(q[:, :2], i, j, label, comm, r, inscribed, slope, horizon,
