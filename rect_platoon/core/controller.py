@@ -213,9 +213,8 @@ class FormationController:
         if exact.all():
             dist = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, clearance, agent_gap)
         else:
-            e = exact
-            dist[e] = self._pair_terms(
-                q, i[e], j[e], sees_ij[e], sees_ji[e], grad, clearance, agent_gap
+            dist[exact] = self._pair_terms(
+                q, i[exact], j[exact], sees_ij[exact], sees_ji[exact], grad, clearance, agent_gap
             )
         close = dist < p.mu_m
         ij, ji = close & sees_ij, close & sees_ji
@@ -461,8 +460,9 @@ class FormationController:
         if cluster.any():
             q_cmd, i, j, dist, exact = self._pairs
             fast = H * np.maximum(speed[i], speed[j])
-            self._exact_gaps(q_cmd, i, j, dist, exact, ~exact & (f * dist / 2 < fast))
-            edge = (f * dist / 2 < fast) & (cluster[i] | cluster[j])
+            touch = cluster[i] | cluster[j]
+            self._exact_gaps(q_cmd, i, j, dist, exact, ~exact & touch & (f * dist / 2 < fast))
+            edge = (f * dist / 2 < fast) & touch
             if edge.any():
                 label = kernels.components(n, i[edge], j[edge])
                 cluster[i[edge]] = cluster[j[edge]] = True
