@@ -17,7 +17,7 @@ SCRIPTS = sorted((ROOT / "benchmarks").glob("*.py"))
 def test_the_benchmarks_are_found():
     names = {p.name for p in SCRIPTS}
     expected = {"scale.py", "recorder.py", "report_bench.py", "sweep_throughput.py"}
-    expected |= {"crowds.py", "traffic.py", "plugin_step.py"}
+    expected |= {"crowds.py", "crowd_floor.py", "traffic.py", "plugin_step.py"}
     assert expected <= names
 
 
