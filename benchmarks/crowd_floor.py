@@ -38,23 +38,6 @@ sys.path.insert(0, str(Path(__file__).parent))
 import crowds  # noqa: E402  (the layouts, units and ORCA set-up of the crowds benchmark)
 
 
-def controller(layout):
-    from rect_platoon.core.controller import FormationController
-    from rect_platoon.core.formations import Formation
-    from rect_platoon.core.model import Agents, ControlParams
-
-    agents = Agents(
-        layout.length_m,
-        layout.width_m,
-        comm_range_m=layout.range_m,
-        sensing_range_m=layout.range_m,
-        max_speed_mps=crowds.MAX_SPEED_MPS,
-        max_turn_rate_radps=crowds.MAX_TURN_RADPS,
-    )
-    formation = Formation("points", layout.n, points=tuple(map(tuple, layout.goal)))
-    return FormationController(ControlParams(), agents, formation)
-
-
 class GuardCount:
     """Wraps a controller's sub-step move: counts the agent-rounds done and sums s / b."""
 
@@ -78,22 +61,12 @@ def orca_ms(layout, q, steps: int) -> float | None:
         import pyrvo
     except ImportError:
         return None
-    r = np.hypot(layout.length_m, layout.width_m) / 2
-    sim = pyrvo.RVOSimulator(
-        crowds.DT, layout.range_m, crowds.ORCA_NEIGHBOURS, crowds.ORCA_HORIZON_S,
-        crowds.ORCA_HORIZON_S, float(r.max()), crowds.MAX_SPEED_MPS,
-    )  # fmt: skip
-    for a, p in enumerate(q):
-        sim.add_agent((float(p[0]), float(p[1])))
-        sim.set_agent_radius(a, float(r[a]))
+    sim = crowds.orca_simulator(pyrvo, layout, q, np.hypot(layout.length_m, layout.width_m) / 2)
     goal = layout.goal[:, :2]
     ms = []
     for _ in range(steps):
         xy = np.array([(p.x, p.y) for p in map(sim.get_agent_position, range(layout.n))])
-        to_goal = goal - xy
-        dist = np.hypot(*to_goal.T)
-        speed = np.minimum(crowds.MAX_SPEED_MPS, dist / crowds.DT)
-        pref = to_goal * (speed / np.maximum(dist, 1e-12))[:, None]
+        pref = crowds.preferred_velocity(goal, xy)
         for a in range(layout.n):
             sim.set_agent_pref_velocity(a, (float(pref[a, 0]), float(pref[a, 1])))
         t0 = time.process_time()
@@ -136,7 +109,7 @@ def main() -> int:
 
     crowds.warm_up()
     layout = crowds.crossing(n, cpu_budget_s=np.inf)
-    ctl = controller(layout)
+    ctl = crowds.make_controller(layout)
     q, none = layout.q0.copy(), Obstacles()
     t0 = time.time()
     for k in range(before):

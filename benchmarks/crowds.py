@@ -337,12 +337,13 @@ def warm_up() -> None:
     ctl.step(0.0, np.array([[-1.8, 0.0, 0.0], [1.8, 0.0, np.pi]]), DT, Obstacles())
 
 
-def run_controller(layout: Layout) -> Run:
+def make_controller(layout: Layout):
+    """The controller of a layout: default ``ControlParams()``, the layout's sizes and ranges,
+    the agents' limits, a standing formation of the goal poses."""
     from rect_platoon.core.controller import FormationController
     from rect_platoon.core.formations import Formation
-    from rect_platoon.core.model import Agents, ControlParams, Obstacles
+    from rect_platoon.core.model import Agents, ControlParams
 
-    params = ControlParams()
     agents = Agents(
         layout.length_m,
         layout.width_m,
@@ -352,7 +353,14 @@ def run_controller(layout: Layout) -> Run:
         max_turn_rate_radps=MAX_TURN_RADPS,
     )
     formation = Formation("points", layout.n, points=tuple(map(tuple, layout.goal)))
-    ctl = FormationController(params, agents, formation)
+    return FormationController(ControlParams(), agents, formation)
+
+
+def run_controller(layout: Layout) -> Run:
+    from rect_platoon.core.model import Obstacles
+
+    ctl = make_controller(layout)
+    params = ctl.params
     obstacles = Obstacles()
     run = Run(layout, "controller", stalls=False)
     q = layout.q0.copy()
@@ -374,6 +382,26 @@ def run_controller(layout: Layout) -> Run:
     return run
 
 
+def orca_simulator(pyrvo, layout: Layout, q, radius_m):
+    """An RVO2 simulator of the layout's agents at the poses q, circles of radius_m (n,)."""
+    sim = pyrvo.RVOSimulator(
+        DT, layout.range_m, ORCA_NEIGHBOURS, ORCA_HORIZON_S, ORCA_HORIZON_S,
+        float(radius_m.max()), MAX_SPEED_MPS,
+    )  # fmt: skip
+    for a, p in enumerate(q):
+        sim.add_agent((float(p[0]), float(p[1])))
+        sim.set_agent_radius(a, float(radius_m[a]))
+    return sim
+
+
+def preferred_velocity(goal, xy):
+    """ORCA's preferred velocity towards the goals: (g - p) / |g - p| min(2 m/s, |g - p| / DT)."""
+    to_goal = goal - xy
+    dist = np.hypot(*to_goal.T)
+    speed = np.minimum(MAX_SPEED_MPS, dist / DT)
+    return to_goal * (speed / np.maximum(dist, 1e-12))[:, None]
+
+
 def run_orca(layout: Layout, radius: str):
     """ORCA with circles of the half-diagonal (radius "circ") or half the length ("half-L");
     None where pyrvo is not installed (it is not a test dependency; the smoke test goes
@@ -386,13 +414,7 @@ def run_orca(layout: Layout, radius: str):
 
     mu_m = ControlParams().mu_m
     r = np.hypot(layout.length_m, layout.width_m) / 2 if radius == "circ" else layout.length_m / 2
-    sim = pyrvo.RVOSimulator(
-        DT, layout.range_m, ORCA_NEIGHBOURS, ORCA_HORIZON_S, ORCA_HORIZON_S, float(r.max()),
-        MAX_SPEED_MPS,
-    )  # fmt: skip
-    for a, p in enumerate(layout.q0):
-        sim.add_agent((float(p[0]), float(p[1])))
-        sim.set_agent_radius(a, float(r[a]))
+    sim = orca_simulator(pyrvo, layout, layout.q0, r)
     # ORCA's agents keep no state but their velocities: a jam that has not moved in STALL_S is
     # taken as final (the controller's Algorithm 1 can end one after a long wait: never stalled)
     run = Run(layout, f"ORCA {radius}", stalls=True)
@@ -402,10 +424,7 @@ def run_orca(layout: Layout, radius: str):
     for _ in range(round(layout.t_cap_s / DT)):
         run.check.rect_gap_below(q, mu_m)
         near = circle_gap_below(q[:, :2], r, mu_m)
-        to_goal = goal - q[:, :2]
-        dist = np.hypot(*to_goal.T)
-        speed = np.minimum(MAX_SPEED_MPS, dist / DT)
-        pref = to_goal * (speed / np.maximum(dist, 1e-12))[:, None]
+        pref = preferred_velocity(goal, q[:, :2])
         # as RVO2's Circle example does: "perturb a little to avoid deadlocks due to equilibria"
         angle = rng.uniform(0, 2 * np.pi, layout.n)
         pref += rng.uniform(0, PERTURB_M_S, layout.n)[:, None] * np.column_stack(

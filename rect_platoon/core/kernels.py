@@ -516,13 +516,8 @@ def _cross_least(ii, jj, gap, exact, label, horizon):
 def cross_least(i, j, gap, exact, label, horizon_m):
     """Of the pairs (i, j) whose ``gap`` is only a lower bound (not ``exact``), those between
     two labels that may hold the least such gap of i or j (at most its ``horizon_m``): the
-    pairs whose exact gap the cross-cluster budget needs."""
-    if not HAVE_NUMBA:
-        cross = label[i] != label[j]
-        least = np.array(horizon_m, dtype=float)
-        np.minimum.at(least, i[cross & exact], gap[cross & exact])
-        np.minimum.at(least, j[cross & exact], gap[cross & exact])
-        return ~exact & cross & ((gap <= least[i]) | (gap <= least[j]))
+    pairs whose exact gap the cross-cluster budget needs. (Only gap_bounds' compiled path
+    leaves gaps inexact; without numba this is the same loop in Python.)"""
     return _cross_least(
         np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64),
         np.asarray(gap, dtype=np.float64), np.asarray(exact, dtype=np.bool_),
