@@ -160,31 +160,46 @@ def _write_fixed(x, out, p, pairs):
     if math.copysign(1.0, x) < 0:
         out[p] = _MINUS
         p += 1
-    k = _nines(x)
-    whole, frac = k // 1000000000, k % 1000000000
-    digits = 1
-    t = whole // 10
-    while t > 0:
-        digits += 1
-        t //= 10
-    e = p + digits
-    while whole >= 10:  # two digits at a time, from the right
-        r = whole % 100
-        whole //= 100
-        e -= 2
-        out[e], out[e + 1] = pairs[2 * r], pairs[2 * r + 1]
-    if e > p:
+    # unsigned: a division by a constant is then a multiply and a shift, no sign fix-up
+    k = np.uint64(_nines(x))
+    whole = k // np.uint64(1000000000)
+    frac = k - whole * np.uint64(1000000000)
+    if whole < 10:
         out[p] = _ZERO + whole
-    p += digits
+        p += 1
+    else:
+        digits = 2
+        t = whole // np.uint64(100)
+        while t > 0:
+            digits += 1
+            t //= np.uint64(10)
+        e = p + digits
+        while whole >= 10:  # two digits at a time, from the right
+            r = whole % np.uint64(100)
+            whole //= np.uint64(100)
+            e -= 2
+            out[e], out[e + 1] = pairs[2 * r], pairs[2 * r + 1]
+        if e > p:
+            out[p] = _ZERO + whole
+        p += digits
     out[p] = _DOT
     if frac == 0:
         out[p + 1] = _ZERO
         return p + 2
-    for d in range(8, 0, -2):  # the nine decimals, then the trailing zeros dropped
-        r = frac % 100
-        frac //= 100
-        out[p + d], out[p + d + 1] = pairs[2 * r], pairs[2 * r + 1]
-    out[p + 1] = _ZERO + frac
+    # the nine decimals as 4 + 5 digits, each half in pairs (independent of each other),
+    # then the trailing zeros dropped
+    hi = frac // np.uint64(100000)
+    lo = frac - hi * np.uint64(100000)
+    h1 = hi // np.uint64(100)
+    h2 = hi - h1 * np.uint64(100)
+    l1 = lo // np.uint64(1000)
+    l3 = lo - l1 * np.uint64(1000)
+    l2 = l3 // np.uint64(10)
+    out[p + 1], out[p + 2] = pairs[2 * h1], pairs[2 * h1 + 1]
+    out[p + 3], out[p + 4] = pairs[2 * h2], pairs[2 * h2 + 1]
+    out[p + 5], out[p + 6] = pairs[2 * l1], pairs[2 * l1 + 1]
+    out[p + 7], out[p + 8] = pairs[2 * l2], pairs[2 * l2 + 1]
+    out[p + 9] = _ZERO + (l3 - l2 * np.uint64(10))
     e = p + 9
     while out[e] == _ZERO:
         e -= 1
@@ -436,7 +451,10 @@ class _ParquetSink:
         )
         name = f"part-{self.parts:05d}.parquet"
         tmp = self.dir / f".{name}.tmp"
-        pq.write_table(table, tmp, row_group_size=max(table.num_rows, 1))
+        # dictionary encoding for the text columns only: tried on the numbers it made a part
+        # three times as dear to write (88 against 28 ms for 131,000 rows) and no smaller
+        texts = [c for c in table.column_names if c in _TEXT_COLUMNS]
+        pq.write_table(table, tmp, row_group_size=max(table.num_rows, 1), use_dictionary=texts)
         tmp.replace(self.dir / name)
         self.parts += 1
         self.tables, self.rows = [], 0

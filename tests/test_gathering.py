@@ -31,6 +31,7 @@ CFG = Path(sumo.SUMO_HOME) / "tools" / "game" / "fokr_bs_demo.sumocfg"
 KERNELS = (
     ("_accumulate", "_rect_rect_pairs", "_rect_rect_all", "point_rect_dist1")
     + ("segment_rect_dist1", "sweep_separation1", "vertices1", "_scatter_min", "_pairs_in_range")
+    + ("_pair_terms", "_moved_farther")
     if kernels.HAVE_NUMBA
     else ()
 )
@@ -195,3 +196,32 @@ def test_context_gathering_equals_the_getters(api, warmup_s, steps):
     assert seen["near traffic"] > steps and seen["near offroad"] > steps, seen
     assert seen["vehicle"] > 20 * steps and seen["pedestrian"] > steps, seen
     assert seen["parked"] > steps // 2, seen
+
+
+def test_persons_are_found_once_the_first_one_is_there():
+    # without a single person in SUMO the context reader subscribes to nothing (no POI), and
+    # finds persons added later as the getters do
+    import libsumo as conn
+
+    net = Path(__file__).resolve().parents[1] / "sumo_nets" / "street" / "street.net.xml"
+    conn.start(["sumo", "-n", str(net), "--no-step-log", "--no-warnings"])
+    try:
+        context = Surroundings(conn, Obstacles(), read="context")
+        calls = Surroundings(conn, Obstacles(), read="calls")
+        x0, y0 = conn.lane.getShape("W2C_0")[0]
+        q, reach = np.array([[x0 + 20.0, y0, 0.0]]), np.array([30.0])
+        for _ in range(3):
+            conn.simulationStep()
+            assert context.gather(set(), q, reach, 0.0).circles.shape == (0, 3)
+        assert conn.poi.getIDList() == ()
+        conn.person.add("walker", "W2C", pos=15.0)
+        conn.person.appendWalkingStage("walker", ["W2C"], arrivalPos=90.0)
+        for _ in range(5):
+            conn.simulationStep()
+            got, want = (s.gather(set(), q, reach, 0.0) for s in (context, calls))
+            assert got.circle_ids == want.circle_ids == ("walker",)
+            np.testing.assert_array_equal(got.circles, want.circles)
+        context.close()
+        calls.close()
+    finally:
+        conn.close()

@@ -258,6 +258,14 @@ def test_compiled_bookkeeping_equals_numpy(seed):
     assert len(got[0]) > 10
     for a, b in zip(got, ref):
         np.testing.assert_array_equal(a, b)
+    # the Verlet lists' test of how far the agents have moved, NaN (never farther) included
+    xy0 = xy + rng.normal(scale=0.2, size=xy.shape)
+    xy0[rng.integers(0, 60, 3)] = np.nan
+    for r in (0.0, 0.1, 0.25, 0.4, 10.0):
+        want = bool(np.max(np.hypot(*(xy - xy0).T), initial=0.0) > r)
+        assert kernels.moved_farther(xy, xy0, r) == kernels.moved_farther(xy, xy0, r, False)
+        assert kernels.moved_farther(xy, xy0, r) == want
+    assert not kernels.moved_farther(xy[:0], xy0[:0], 0.0)
 
 
 @pytest.mark.parametrize("compiled", [True, False])
@@ -529,6 +537,43 @@ def test_pruned_pairs_give_the_same_runs_bit_for_bit(monkeypatch, speed, turn):
             for x, y in zip(sa[:1] + sa[2:], sb[:1] + sb[2:]):
                 np.testing.assert_array_equal(x, y)
     assert substeps > 25 * len(cases) * 4  # the crowds did sub-step
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_the_fused_pair_terms_are_the_three_calls(order):
+    # kernels.pair_terms (one compiled pass) against agent_pairs_distance, repulsion_slope
+    # and accumulate_pairs on the chosen pairs, bit for bit: the gaps of the chosen pairs
+    # (the others' left as they were), the gradient of [29], what each sees and the least
+    # gaps; crowded random layouts of mixed sizes, any subset of the pairs chosen
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(43 + order)
+    p = ControlParams(smooth_order=order)
+    close = 0
+    for trial in range(120):
+        n, q, length, width, comm, r, horizon = _random_crowd(rng)
+        i, j, _ = neighbour_pairs(q[:, :2], float(comm.max()) + 1.0)
+        i, j, sij, sji = kernels.pairs_in_range(q[:, :2], i, j, comm, use_numba=False)
+        which = rng.random(len(i)) < rng.choice([0.0, 0.5, 1.0])
+        start = rng.normal(size=(n, 3)), rng.uniform(0, 9, n), rng.uniform(0, 9, n)
+        dist = rng.normal(size=len(i))
+        got = [a.copy() for a in start] + [dist.copy()]
+        kernels.pair_terms(
+            q, length, width, i, j, sij, sji, which, got[3], p.k_agent, p.a_agent,
+            p.b_agent, p.smooth_order, got[0], got[1], got[2],
+        )  # fmt: skip
+        want = [a.copy() for a in start] + [dist.copy()]
+        w = which
+        pd = kernels.agent_pairs_distance(q, length, width, i[w], j[w])
+        slope = kernels.repulsion_slope(pd.dist, p.k_agent, p.a_agent, p.b_agent, order)
+        kernels.accumulate_pairs(
+            i[w], j[w], sij[w], sji[w], pd.dist, slope, pd.grad_i, pd.grad_j, *want[:3]
+        )
+        want[3][w] = pd.dist
+        for a, b in zip(got, want):
+            assert np.array_equal(a.view(np.int64), b.view(np.int64))
+        close += int(np.sum(pd.dist < np.sqrt(p.b_agent)))
+    assert close > 100  # the slope was not zero throughout
 
 
 def test_the_compiled_guarded_move_is_the_numpy_one():

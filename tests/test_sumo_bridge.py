@@ -116,6 +116,47 @@ def test_write_poses_moves_the_rest_when_one_has_gone(api):
         close(conn)
 
 
+def test_direct_calls_are_libsumos_own_and_leave_wrapped_ones_alone():
+    # api.direct gives the compiled function behind libsumo's pass-through wrappers, which
+    # answers as the wrapper does, raises as it does (a vehicle SUMO does not have) and moves
+    # as it does; traci's methods and a wrapper the user put in libsumo's place (one that
+    # counts calls, as benchmarks/plugin_step.py does) are left as they are
+    import libsumo
+    import traci
+
+    from rect_platoon.sumo_bridge.api import direct
+
+    _start(libsumo, None)
+    try:
+        vehicle = libsumo.vehicle
+        get_position, get_angle = direct(vehicle.getPosition), direct(vehicle.getAngle)
+        move = direct(vehicle.moveToXY)
+        assert {type(f).__name__ for f in (get_position, get_angle, move)} == {
+            "builtin_function_or_method"
+        }
+        for vid in ("a0", "a1", "a2"):
+            assert get_position(vid) == vehicle.getPosition(vid)
+            assert get_angle(vid) == vehicle.getAngle(vid)
+        with pytest.raises(libsumo.TraCIException):
+            get_position("nobody")
+        move("a1", "", -1, -30.0, 80.0, 200.0, 2)
+        libsumo.simulationStep()
+        assert vehicle.getPosition("a1") == pytest.approx((-30.0, 80.0))
+        assert vehicle.getAngle("a1") == pytest.approx(200.0)
+
+        calls = []
+
+        def counted(*args):
+            calls.append(args)
+            return get_position(*args)
+
+        assert direct(counted) is counted
+        assert direct(traci.vehicle.getPosition) == traci.vehicle.getPosition
+        assert direct(len) is len
+    finally:
+        close(libsumo)
+
+
 SUMO_APIS = {"libsumo", "traci"}
 
 

@@ -307,7 +307,8 @@ class Avoidance:
         self.on_lane[:] = False
         lanes = np.zeros(self.n, dtype=bool) if lane_cars is None else lane_cars
         r = self.half_diag
-        free = ~np.fromiter(map(bool, self.engaged), dtype=bool, count=self.n)
+        free = np.ones(self.n, dtype=bool)
+        free[list(compress(range(self.n), self.engaged))] = False
         dist = np.hypot(q[:, 0] - qf[:, 0], q[:, 1] - qf[:, 1]) + r * np.abs(
             wrap_angle(q[:, 2] - qf[:, 2])
         )

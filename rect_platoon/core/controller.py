@@ -151,7 +151,7 @@ class FormationController:
         xy = q[:, :2]
         reach = float(ag.comm_range_m.max())
         v = self._verlet
-        if v is None or np.max(np.hypot(*(xy - v[0]).T), initial=0.0) > VERLET_SKIN_M / 2:
+        if v is None or kernels.moved_farther(xy, v[0], VERLET_SKIN_M / 2, self._numba):
             i, j, _ = neighbour_pairs(xy, reach + VERLET_SKIN_M)
             v = self._verlet = (xy.copy(), i, j)
         if local is None:
@@ -163,7 +163,7 @@ class FormationController:
             kept is None
             or kept[0] is not v
             or kept[1] is not cluster
-            or np.max(np.hypot(*(xy - kept[2]).T), initial=0.0) > DRIFT_SKIN_M / 2
+            or kernels.moved_farther(xy, kept[2], DRIFT_SKIN_M / 2, self._numba)
         ):
             mine = cluster[v[1]] | cluster[v[2]]
             i, j = v[1][mine], v[2][mine]
@@ -210,12 +210,9 @@ class FormationController:
         exact, dist = kernels.gap_bounds(
             q[:, :2], i, j, sees_ij, sees_ji, r, ag.inscribed_m, reach, clearance, self._numba
         )
-        if exact.all():
-            dist = self._pair_terms(q, i, j, sees_ij, sees_ji, grad, clearance, agent_gap)
-        else:
-            dist[exact] = self._pair_terms(
-                q, i[exact], j[exact], sees_ij[exact], sees_ji[exact], grad, clearance, agent_gap
-            )
+        dist = self._pair_terms(
+            q, i, j, sees_ij, sees_ji, grad, clearance, agent_gap, which=exact, dist=dist
+        )
         close = dist < p.mu_m
         ij, ji = close & sees_ij, close & sees_ji
         # (i, j) with i seeing j closer than mu_m, both ways round, for Algorithm 1
@@ -276,12 +273,23 @@ class FormationController:
         out[:, 2] = np.minimum(np.maximum(out[:, 2], -limit), limit)
         return out
 
-    def _pair_terms(self, q, i, j, sees_ij, sees_ji, grad, clearance, gap) -> np.ndarray:
+    def _pair_terms(self, q, i, j, sees_ij, sees_ji, grad, clearance, gap, which=None, dist=None):
         """The collision potential [29] of the agent pairs (i, j), added in place to grad,
-        clearance (what each sees) and gap (all its pairs); returns the pairs' gaps."""
+        clearance (what each sees) and gap (all its pairs); returns the pairs' gaps. With
+        ``which`` (a mask), only those pairs' terms, their gaps into ``dist`` (the others'
+        are left as they are)."""
         p, ag = self.params, self.agents
+        if which is None:
+            which, dist = np.ones(len(i), dtype=bool), np.empty(len(i))
+        if self._numba and kernels.HAVE_NUMBA:  # one compiled pass
+            kernels.pair_terms(
+                q, ag.length_m, ag.width_m, i, j, sees_ij, sees_ji, which, dist, p.k_agent,
+                p.a_agent, p.b_agent, p.smooth_order, grad, clearance, gap,
+            )  # fmt: skip
+            return dist
+        i, j, sees_ij, sees_ji = i[which], j[which], sees_ij[which], sees_ji[which]
         if not i.size:
-            return np.zeros(0)
+            return dist
         pd = agent_pairs_distance(q, ag.length_m, ag.width_m, i, j, self._numba)
         dbeta = kernels.repulsion_slope(
             pd.dist, p.k_agent, p.a_agent, p.b_agent, p.smooth_order, self._numba
@@ -291,7 +299,8 @@ class FormationController:
             i, j, sees_ij, sees_ji, pd.dist, dbeta, pd.grad_i, pd.grad_j, grad, clearance, gap,
             self._numba,
         )  # fmt: skip
-        return pd.dist
+        dist[which] = pd.dist
+        return dist
 
     def _law(self, q, q_ref, q_ref_dot, rho, repulse) -> np.ndarray:
         """u of [49] from the references, rho and the repulsion."""

@@ -153,6 +153,8 @@ class Subset:
     def __post_init__(self):
         if any(not 0 <= s < self.base.n for s in self.slots):
             raise ValueError(f"slots: expected indices below {self.base.n}, got {self.slots}")
+        # the slots as an index, once (from the tuple it costs about 40 us at N = 1000)
+        object.__setattr__(self, "_index", np.asarray(self.slots, dtype=int))
 
     @property
     def n(self) -> int:
@@ -160,8 +162,7 @@ class Subset:
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         q, qd = self.base.reference(t)
-        idx = np.asarray(self.slots, dtype=int)
-        return q[idx], qd[idx]
+        return q[self._index], qd[self._index]
 
 
 def path_curvature(points) -> np.ndarray:

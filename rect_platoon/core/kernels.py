@@ -310,17 +310,25 @@ def scatter_min(out, index, values) -> None:
 
 def _pairs_in_range(x, y, i, j, reach, comm):
     n = i.shape[0]
-    keep = np.zeros(n, dtype=np.bool_)
-    sees_ij = np.zeros(n, dtype=np.bool_)
-    sees_ji = np.zeros(n, dtype=np.bool_)
+    out_i, out_j = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    sees_ij = np.empty(n, dtype=np.bool_)
+    sees_ji = np.empty(n, dtype=np.bool_)
+    m = 0
+    # a pair surely out of reach is told from the squared distance (its relative rounding is
+    # a few 1e-16): hypot, exactly as before, only for the rest
+    far2 = (reach * (1.0 + 1e-9)) ** 2
     for k in range(n):
         a, b = i[k], j[k]
-        d = math.hypot(x[b] - x[a], y[b] - y[a])
+        dx, dy = x[b] - x[a], y[b] - y[a]
+        if dx * dx + dy * dy > far2:
+            continue
+        d = math.hypot(dx, dy)
         if d <= reach:
-            sees_ij[k] = d <= comm[a]
-            sees_ji[k] = d <= comm[b]
-            keep[k] = sees_ij[k] or sees_ji[k]
-    return keep, sees_ij, sees_ji
+            ij, ji = d <= comm[a], d <= comm[b]
+            if ij or ji:
+                out_i[m], out_j[m], sees_ij[m], sees_ji[m] = a, b, ij, ji
+                m += 1
+    return out_i[:m], out_j[:m], sees_ij[:m], sees_ji[:m]
 
 
 def pairs_in_range(xy, i, j, comm_range_m, use_numba=True):
@@ -328,18 +336,39 @@ def pairs_in_range(xy, i, j, comm_range_m, use_numba=True):
     j sees i), in the candidates' order (FormationController.agent_pairs)."""
     reach = float(comm_range_m.max())
     if use_numba and HAVE_NUMBA:
-        keep, sij, sji = _pairs_in_range(
+        return _pairs_in_range(
             np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]),
             np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64), reach,
             np.asarray(comm_range_m, dtype=np.float64),
         )  # fmt: skip
-        return i[keep], j[keep], sij[keep], sji[keep]
     d = np.hypot(xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1])
     near = d <= reach
     i, j, d = i[near], j[near], d[near]
     sees_ij, sees_ji = d <= comm_range_m[i], d <= comm_range_m[j]
     keep = sees_ij | sees_ji
     return i[keep], j[keep], sees_ij[keep], sees_ji[keep]
+
+
+def _moved_farther(x, y, x0, y0, r):
+    far = False
+    for k in range(x.shape[0]):
+        d = math.hypot(x[k] - x0[k], y[k] - y0[k])
+        if d != d:
+            return False  # np.max's NaN, which is not > r
+        far = far or d > r
+    return far
+
+
+def moved_farther(xy, xy0, r: float, use_numba=True) -> bool:
+    """Whether some point of xy (n, 2) is farther than r from its place in xy0:
+    ``np.max(np.hypot(*(xy - xy0).T), initial=0) > r`` in one pass (a Verlet list's test),
+    NaN included (never farther)."""
+    if use_numba and HAVE_NUMBA:
+        return _moved_farther(
+            np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]),
+            np.ascontiguousarray(xy0[:, 0]), np.ascontiguousarray(xy0[:, 1]), float(r),
+        )  # fmt: skip
+    return bool(np.max(np.hypot(*(xy - xy0).T), initial=0.0) > r)
 
 
 # slack on the bounds of local_pairs (rounding in the exact distance; gaps are metres)
@@ -574,6 +603,53 @@ def repulsion_slope(d, k, a, b, p, use_numba=True):
     return out
 
 
+def _pair_terms(x, y, phi, length, width, ii, jj, sees_ij, sees_ji, which, dist, k_rep,
+                a_rep, b_rep, p, coef, norm, grad, clearance, gap):  # fmt: skip
+    m = 0
+    for k in range(ii.shape[0]):
+        m += which[k]
+    n = x.shape[0]
+    c, s = np.empty(n), np.empty(n)
+    done = np.zeros(n, dtype=np.bool_)
+    out = np.empty((m, 7))
+    i, j = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
+    sij, sji = np.empty(m, dtype=np.bool_), np.empty(m, dtype=np.bool_)
+    e = 0
+    for k in range(ii.shape[0]):
+        if not which[k]:
+            continue
+        a, b = ii[k], jj[k]
+        for v in (a, b):  # each cos and sin once (math's are numpy's, value for value)
+            if not done[v]:
+                c[v], s[v], done[v] = math.cos(phi[v]), math.sin(phi[v]), True
+        _rect_rect(x[a], y[a], c[a], s[a], length[a], width[a], x[b], y[b], c[b], s[b],
+                   length[b], width[b], out, e)  # fmt: skip
+        dist[k] = out[e, 0]
+        i[e], j[e], sij[e], sji[e] = a, b, sees_ij[k], sees_ji[k]
+        e += 1
+    d = out[:, 0].copy()
+    dbeta = _repulsion_slope(d, k_rep, a_rep, b_rep, p, coef, norm)
+    _accumulate(i, j, sij, sji, d, dbeta, out[:, 1:4], out[:, 4:7], grad, clearance, gap)
+
+
+def pair_terms(q, length, width, i, j, sees_ij, sees_ji, which, dist, k, a, b, p, grad,
+               clearance, gap) -> None:  # fmt: skip
+    """The collision potential [29] of the agent pairs (i[w], j[w]) for the w where
+    ``which``, in one compiled pass: each pair's exact gap (rect_rect) into dist[w], beta's
+    slope there (repulsion_slope), and its share added to grad, clearance and gap in pair
+    order (accumulate_pairs). The same operations as those three calls on the pairs
+    (tests/test_scale.py checks it bit for bit); compiled only (numba)."""
+    coef, norm = _step_coefficients(p)
+    _pair_terms(
+        np.ascontiguousarray(q[:, 0]), np.ascontiguousarray(q[:, 1]),
+        np.ascontiguousarray(q[:, 2]), np.asarray(length, dtype=np.float64),
+        np.asarray(width, dtype=np.float64), np.asarray(i, dtype=np.int64),
+        np.asarray(j, dtype=np.int64), np.asarray(sees_ij, dtype=np.bool_),
+        np.asarray(sees_ji, dtype=np.bool_), np.asarray(which, dtype=np.bool_), dist,
+        float(k), float(a), float(b), int(p), coef, norm, grad, clearance, gap,
+    )  # fmt: skip
+
+
 def _np_max(x, y):
     """np.maximum of two floats: y where they are equal (the sign of a zero), NaN kept."""
     return x if x > y or x != x else y
@@ -695,6 +771,7 @@ if HAVE_NUMBA:
     _jit = numba.njit(cache=True, nogil=True)
     _components = _jit(_components)
     _pairs_in_range = _jit(_pairs_in_range)
+    _moved_farther = _jit(_moved_farther)
     _local_pairs = _jit(_local_pairs)
     _drift_pairs = _jit(_drift_pairs)
     _power = _jit(_power)
@@ -702,6 +779,7 @@ if HAVE_NUMBA:
     _np_min = _jit(_np_min)
     _guarded_move = _jit(_guarded_move)
     _repulsion_slope = _jit(_repulsion_slope)
+    _pair_terms = _jit(_pair_terms)
     _gap_bounds = _jit(_gap_bounds)
     _cross_least = _jit(_cross_least)
     _scatter_min = _jit(_scatter_min)

@@ -335,6 +335,25 @@ def sumo_exceptions(fatal: bool = False):
     return tuple(out) or (RuntimeError,)
 
 
+def direct(function):
+    """The compiled libsumo function behind ``function``, when that is one of libsumo's
+    generated pass-through wrappers (``def getPosition(vehID, includeZ=False): return
+    _libsumo.vehicle_getPosition(vehID, includeZ)``): the same call without the wrapper, which
+    costs 0.1-0.3 us of a 0.3-1.8 us call (measured with libsumo 1.28; the bridge makes three
+    such calls a vehicle a step). Anything else is returned as it is: traci's methods, and a
+    wrapper the user put in libsumo's place (one that counts calls, say), so what the user
+    sees called is what is called. Use it with positional arguments only.
+    """
+    code = getattr(function, "__code__", None)
+    lib = sys.modules.get("libsumo.libsumo")
+    if code is None or lib is None or code.co_filename != getattr(lib, "__file__", None):
+        return function
+    names = code.co_names
+    if len(names) != 2 or names[0] != "_libsumo":
+        return function
+    return getattr(lib._libsumo, names[1], function)
+
+
 def is_libsumo(conn) -> bool:
     """Whether ``conn`` is libsumo (in this process) rather than traci (a socket)."""
     return getattr(conn, "__name__", "") == "libsumo"

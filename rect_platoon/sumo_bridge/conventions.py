@@ -13,6 +13,8 @@ from itertools import repeat
 
 import numpy as np
 
+from .api import direct
+
 INVALID_M = -1073741824.0  # SUMO's INVALID_DOUBLE_VALUE, read for a vehicle not in the network
 
 
@@ -72,7 +74,7 @@ def write_poses(conn, vehicle_ids, q, lengths, errors=None) -> list[str]:
     """
     q = np.asarray(q, dtype=float).reshape(-1, 3)
     fx, fy, ang = centre_to_front(q[:, 0], q[:, 1], q[:, 2], np.asarray(lengths, dtype=float))
-    move = conn.vehicle.moveToXY
+    move = direct(conn.vehicle.moveToXY)
     xs, ys, angles = fx.tolist(), fy.tolist(), ang.tolist()
     # the usual case, every vehicle in one map with positional arguments (libsumo's keyword
     # arguments cost about 1 us a call: the bridge at N = 1000 went from about 7 to 5 ms)

@@ -21,6 +21,7 @@ from .api import (
     VAR_POSITION,
     VAR_SPEED,
     VAR_VEHICLE,
+    direct,
     sumo_exceptions,
 )
 from .conventions import INVALID_M, front_to_centre
@@ -97,6 +98,11 @@ class PersonContext:
         """{person ID: {variable: value}} for the persons some agent (centre poses ``q``,
         sensing ranges ``reach``) may sense, and a few more."""
         poi = self.conn.poi
+        if self._at is None and not self.conn.person.getIDCount():
+            # SUMO has no person at all, walking or yet to depart (a network without
+            # pedestrians): no subscription until one is there (its range search cost about
+            # 0.1 ms a step at N = 1000)
+            return {}
         if self._at is None:
             self._at = q[:, :2].mean(axis=0)
             poi.add(self.poi_id, *map(float, self._at), (0, 0, 0, 0), poiType="rect_platoon")
@@ -249,7 +255,7 @@ class Surroundings:
             self._gathers += 1
             self._drop_stale_trails()
             return _Rows(np.zeros((0, 5)), np.zeros((0, 2)), [], [])
-        front = np.array(list(map(vehicle.getPosition, ids)), dtype=float).reshape(-1, 2)
+        front = np.array(list(map(direct(vehicle.getPosition), ids)), dtype=float).reshape(-1, 2)
         # off-road and not moved in the last step: not in the network now
         on = np.flatnonzero(front[:, 0] != INVALID_M)
         seen = self._vehicles
@@ -263,7 +269,7 @@ class Surroundings:
         near = np.flatnonzero(_near(q, reach, reach_of, False))
         ids = [ids[on[k]] for k in near]
         front, length, width = front[on[near]], length[near], width[near]
-        angle = np.array(list(map(vehicle.getAngle, ids)), dtype=float)
+        angle = np.array(list(map(direct(vehicle.getAngle), ids)), dtype=float)
         parked = list(map(vehicle.isStoppedParking, ids))
         speed = [0.0 if p else vehicle.getSpeed(v) for v, p in zip(ids, parked)]
         x, y, h = front_to_centre(front[:, 0], front[:, 1], angle, length)

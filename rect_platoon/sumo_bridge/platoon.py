@@ -22,7 +22,15 @@ from ..core.model import Agents, ControlParams, Obstacles
 from ..metrics import FormationClock, formation_errors
 from ..outcome import COMPLETED, FAILED, finish, one_line, status_of
 from ..recording import Recorder, write_summary
-from .api import VAR_ANGLE, VAR_POSITION, StepListener, SumoError, is_libsumo, sumo_exceptions
+from .api import (
+    VAR_ANGLE,
+    VAR_POSITION,
+    StepListener,
+    SumoError,
+    direct,
+    is_libsumo,
+    sumo_exceptions,
+)
 from .conventions import front_to_centre, read_poses, read_sizes, write_poses
 from .obstacles import Surroundings
 from .route import DEFAULT_WHEELBASE_M, STOP_LINE_MARGIN_M, YieldingReference, net_file
@@ -516,7 +524,7 @@ class Platoon(StepListener):
         put_back = np.zeros(n, dtype=bool)
         gone = []
         results = conn.vehicle.getAllSubscriptionResults() if self._subscribe else None
-        get_position, get_angle = conn.vehicle.getPosition, conn.vehicle.getAngle
+        get_position, get_angle = direct(conn.vehicle.getPosition), direct(conn.vehicle.getAngle)
         missing = []
         if results is None and present.issuperset(self.ids):  # the usual case, at C speed
             front = np.fromiter(chain.from_iterable(map(get_position, self.ids)), float, 2 * n)
