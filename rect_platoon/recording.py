@@ -451,10 +451,13 @@ class _ParquetSink:
         )
         name = f"part-{self.parts:05d}.parquet"
         tmp = self.dir / f".{name}.tmp"
-        # dictionary encoding for the text columns only: tried on the numbers it made a part
-        # three times as dear to write (88 against 28 ms for 131,000 rows) and no smaller
-        texts = [c for c in table.column_names if c in _TEXT_COLUMNS]
-        pq.write_table(table, tmp, row_group_size=max(table.num_rows, 1), use_dictionary=texts)
+        # a column's dictionary gives up at 16 KiB (2,048 distinct numbers) instead of Arrow's
+        # 1 MiB: a column of poses then goes plain after a few thousand values, not after
+        # 131,000 (it made a part three times as dear to write: 88 against 35 ms), and one
+        # with few values (texts, time, sizes) keeps its dictionary
+        pq.write_table(
+            table, tmp, row_group_size=max(table.num_rows, 1), dictionary_pagesize_limit=1 << 14
+        )
         tmp.replace(self.dir / name)
         self.parts += 1
         self.tables, self.rows = [], 0
