@@ -137,6 +137,35 @@ def test_each_slot_drives_at_its_own_speed_continuously():
         path.set_speeds(4.0, [1.0, np.nan, 1.0])
 
 
+def test_the_kept_reference_is_the_one_worked_out_afresh():
+    # reference() keeps the poses of the last arcs it was asked at and works out only qdot
+    # again when the arcs are the same (the road sets new speeds between the step's two
+    # calls at t); bit for bit what a formation without the kept one gives, through new
+    # speeds, a stop at the end of the path, a new axle offset (which moves the poses at the
+    # same arcs) and the returned arrays changed by the caller
+    shape = Formation("lattice", 6, spacing_m=3.0, inner_radius_m=3.0, outer_radius_m=5.0)
+    kept, fresh = (PathFormation(shape, L_PATH, 4.0, start_m=20.0) for _ in range(2))
+    rng = np.random.default_rng(8)
+    t = 0.0
+    for k in range(60):
+        if k % 7 == 3:
+            slots, ahead = rng.choice(6, 2, replace=False), rng.uniform(0, 1.5, 2)
+            for f in (kept, fresh):
+                f.set_axle_ahead(t, slots, ahead)
+        for when in (t, t, t + 0.1):
+            q, qd = kept.reference(when)
+            fresh._ref_at = None
+            q0, qd0 = fresh.reference(when)
+            assert q.tobytes() == q0.tobytes() and qd.tobytes() == qd0.tobytes(), (k, when)
+            q += 1.0  # what the caller does with its copy stays out of the kept poses
+            qd += 1.0
+            speeds = rng.uniform(0, 8, 6) * (rng.random(6) < 0.8)
+            for f in (kept, fresh):
+                f.set_speeds(when, speeds)
+        t += float(rng.choice([0.05, 0.1, 0.5, 3.0]))
+    assert kept.arcs_m(t)[1].min() == 0.0  # the slots went past the path's end and stopped
+
+
 def test_a_car_reference_is_a_bicycle_motion_and_its_qdot_is_exact():
     # with axle_ahead_m a (half a wheelbase) the rear axle runs along the path: its velocity
     # lies along the heading (no slip, up to the heading's blend at the path's vertices: at

@@ -289,7 +289,9 @@ class PathFormation:
         self._t_k = 0.0
         self._s_k = self.start_m + x
         self._v_k = np.full(self.n, self.speed_mps)
-        self._ref_at = None  # (t, q, qdot) of the last reference(t): a step asks it thrice
+        # (s, q, dq/ds, dh/ds) of the last reference: a step asks for it thrice, twice at
+        # the same arcs (before and after the road sets the speeds, which move only qdot)
+        self._ref_at = None
 
     def arcs_m(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(n,) arc lengths of the slots' references at time t, and their rates."""
@@ -329,7 +331,6 @@ class PathFormation:
         self._s_k, _ = self.arcs_m(t)
         self._t_k = t
         self._v_k = v.copy()
-        self._ref_at = None
 
     def clear_distance_m(
         self, t, rects, circles, half_width_m, lookahead_m, stops_m=(), step_m=LANE_SAMPLE_M
@@ -465,20 +466,21 @@ class PathFormation:
         the path, without slip up to the heading's blend at the path's vertices: half a
         vertex's turn on the line, more for a slot offset to the inside of a tight curve), so
         that a car can follow it closely."""
-        cached = self._ref_at
-        if cached is not None and cached[0] == t:
-            return cached[1].copy(), cached[2].copy()
         s, sdot = self.arcs_m(t)
-        y = self.offsets[:, 1]
-        a = self.axle_ahead_m
-        c, dc = self.centre_at(s)
-        h, dh = self.heading_at(s)
-        e = np.stack([np.cos(h), np.sin(h)], axis=-1)
-        normal = np.stack([-np.sin(h), np.cos(h)], axis=-1)
-        # d normal / ds = -e dh/ds, d e / ds = normal dh/ds
-        xy = c + y[:, None] * normal + a[:, None] * e
-        dxy = dc + (a[:, None] * normal - y[:, None] * e) * dh[:, None]
-        q = np.column_stack([xy, h + self.offsets[:, 2]])
+        cached = self._ref_at
+        if cached is not None and cached[0].tobytes() == s.tobytes():
+            _, q, dxy, dh = cached  # the poses and their rates along the path hang on s alone
+        else:
+            y = self.offsets[:, 1]
+            a = self.axle_ahead_m
+            c, dc = self.centre_at(s)
+            h, dh = self.heading_at(s)
+            e = np.stack([np.cos(h), np.sin(h)], axis=-1)
+            normal = np.stack([-np.sin(h), np.cos(h)], axis=-1)
+            # d normal / ds = -e dh/ds, d e / ds = normal dh/ds
+            xy = c + y[:, None] * normal + a[:, None] * e
+            dxy = dc + (a[:, None] * normal - y[:, None] * e) * dh[:, None]
+            q = np.column_stack([xy, h + self.offsets[:, 2]])
+            self._ref_at = (s.copy(), q, dxy, dh)
         qd = np.column_stack([dxy * sdot[:, None], dh * sdot])
-        self._ref_at = (t, q.copy(), qd.copy())
-        return q, qd
+        return q.copy(), qd
