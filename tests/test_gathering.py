@@ -31,7 +31,7 @@ CFG = Path(sumo.SUMO_HOME) / "tools" / "game" / "fokr_bs_demo.sumocfg"
 KERNELS = (
     ("_accumulate", "_rect_rect_pairs", "_rect_rect_all", "point_rect_dist1")
     + ("segment_rect_dist1", "sweep_separation1", "vertices1", "_scatter_min", "_pairs_in_range")
-    + ("_pair_terms", "_moved_farther")
+    + ("_pair_terms", "_moved_farther", "_law_terms", "_holonomic_wants", "_local_pairs")
     if kernels.HAVE_NUMBA
     else ()
 )

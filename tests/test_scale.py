@@ -14,7 +14,7 @@ import pytest
 
 import rect_platoon.core.controller as controller_module
 from rect_platoon.core import kernels
-from rect_platoon.core.controller import FormationController
+from rect_platoon.core.controller import Command, FormationController
 from rect_platoon.core.formations import Formation
 from rect_platoon.core.geometry import PairDistance, rect_rect_distance
 from rect_platoon.core.model import Agents, ControlParams, Obstacles
@@ -574,6 +574,57 @@ def test_the_fused_pair_terms_are_the_three_calls(order):
             assert np.array_equal(a.view(np.int64), b.view(np.int64))
         close += int(np.sum(pd.dist < np.sqrt(p.b_agent)))
     assert close > 100  # the slope was not zero throughout
+
+
+def test_the_compiled_law_and_guard_are_the_numpy_ones():
+    # kernels.law_terms against FormationController._repulse and _law, and
+    # kernels.holonomic_wants against _speeds, guard_bound and _wants, bit for bit: random
+    # gradients (huge ones too), headings many turns apart and on the wrap's edge, rho 0 / 1,
+    # limits and ranges of inf, clearances below the guard's floor and inf, obstacle times,
+    # agents in and out of the rows
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(47)
+    for trial in range(200):
+        n = int(rng.integers(1, 30))
+        length, width = rng.uniform(0.5, 12.0, n), rng.uniform(0.3, 3.0, n)
+        agents = Agents(
+            length, width, comm_range_m=30.0, sensing_range_m=30.0,
+            max_speed_mps=np.where(rng.random(n) < 0.3, np.inf, rng.uniform(0.5, 10.0, n)),
+            max_turn_rate_radps=np.where(rng.random(n) < 0.3, np.inf, rng.uniform(0.2, 3.0, n)),
+        )  # fmt: skip
+        params = ControlParams(push_corner_speed_mps=float(rng.choice([0.5, 10.0, np.inf])))
+        ctl = FormationController(params, agents, Formation("points", n, points=((0, 0, 0),) * n))
+        grad = rng.normal(scale=rng.choice([1e-6, 1.0, 1e4]), size=(n, 3))
+        q = rng.normal(scale=10.0, size=(n, 3))
+        q_ref = q + rng.normal(scale=rng.choice([0.01, 3.0]), size=(n, 3))
+        q_ref[:, 2] = (
+            q[:, 2]
+            - rng.choice([np.pi, -np.pi, 3 * np.pi, 0.0, 1e3], n) * (rng.random(n) < 0.5)
+            - rng.normal(size=n) * (rng.random(n) < 0.5)
+        )
+        q_ref_dot = rng.normal(size=(n, 3)) * (rng.random((n, 1)) < 0.5)
+        rho = rng.choice([0.0, 1.0], n)
+        repulse, u = ctl._repulse_and_law(grad, q, q_ref, q_ref_dot, rho)
+        repulse_np = ctl._repulse(grad)
+        u_np = ctl._law(q, q_ref, q_ref_dot, rho, repulse_np)
+        for a, b in ((repulse, repulse_np), (u, u_np)):
+            assert np.array_equal(a.view(np.int64), b.view(np.int64)), trial
+        rows = rng.random(n) < 0.7
+        clearance = np.where(rng.random(n) < 0.1, np.inf, rng.uniform(-0.01, 2.0, n))
+        obstacle_time = np.where(rng.random(n) < 0.5, np.inf, rng.uniform(0.0, 0.2, n))
+        cmd = Command(
+            rho, q_ref, q_ref_dot, q_ref, np.ones(n, bool), repulse, clearance,
+            np.zeros(n, int), u * rng.choice([0.0, 1.0, 100.0]), obstacle_time,
+            np.full(n, np.inf), np.full(n, np.inf), None,
+        )  # fmt: skip
+        speed, twist, bound, wants = ctl._guard(q, cmd, rows, Obstacles())
+        speed_np, twist_np = ctl._speeds(q, cmd, rows, Obstacles())
+        bound_np = controller_module.guard_bound(clearance, params.guard_fraction)
+        wants_np = ctl._wants(bound_np, speed_np, cmd)
+        assert twist is None and twist_np is None
+        for a, b in ((speed, speed_np), (bound, bound_np), (wants, wants_np)):
+            assert np.array_equal(a.view(np.int64), b.view(np.int64)), trial
 
 
 def test_the_compiled_guarded_move_is_the_numpy_one():

@@ -244,8 +244,7 @@ class FormationController:
         q_ref[esc, 2] = self.avoidance.frozen_heading[esc]
         q_ref_dot[esc] = 0.0  # while avoiding, qdot_id = 0
 
-        repulse = self._repulse(grad)
-        u = self._law(q, q_ref, q_ref_dot, rho, repulse)
+        repulse, u = self._repulse_and_law(grad, q, q_ref, q_ref_dot, rho)
         return Command(
             rho,
             q_ref,
@@ -272,6 +271,16 @@ class FormationController:
         limit = p.push_corner_speed_mps / self.agents.half_diagonal_m
         out[:, 2] = np.minimum(np.maximum(out[:, 2], -limit), limit)
         return out
+
+    def _repulse_and_law(self, grad, q, q_ref, q_ref_dot, rho):
+        """:meth:`_repulse` of grad and :meth:`_law` with it, in one compiled loop where
+        numba is (kernels.law_terms, the same operations)."""
+        if self._numba and kernels.HAVE_NUMBA:
+            p = self.params
+            limit = p.push_corner_speed_mps / self.agents.half_diagonal_m
+            return kernels.law_terms(grad, q, q_ref, q_ref_dot, rho, p.c1, p.c2, limit, self._gain)
+        repulse = self._repulse(grad)
+        return repulse, self._law(q, q_ref, q_ref_dot, rho, repulse)
 
     def _pair_terms(self, q, i, j, sees_ij, sees_ji, grad, clearance, gap, which=None, dist=None):
         """The collision potential [29] of the agent pairs (i, j), added in place to grad,
@@ -326,6 +335,8 @@ class FormationController:
         obstacles where they are that long after ``obstacles`` (at most H). ``lane_cars`` (n,)
         bool: the cars that look for lanes (they also get the obstacles within their reach)."""
         p, ag = self.params, self.agents
+        if not (len(obstacles.rects) or len(obstacles.circles)):  # none: nothing to add
+            return [], np.full(ag.n, np.inf)
         r = ag.half_diagonal_m
         v_max = float(obstacles.speeds_mps.max(initial=0.0))
         drift = v_max * H if tau is not None else 0.0
@@ -460,9 +471,7 @@ class FormationController:
         d_ref = ref1 - ref0
         d_ref[:, 2] = wrap_angle(d_ref[:, 2])
         everyone = np.ones(n, dtype=bool)
-        speed, twist = self._speeds(q, cmd, everyone, obstacles)
-        bound = guard_bound(cmd.clearance_m, f)
-        wants = self._wants(bound, speed, cmd)
+        speed, twist, bound, wants = self._guard(q, cmd, everyone, obstacles)
         budget = np.full(n, np.inf)
         label = np.arange(n)
         cluster = wants < H
@@ -501,9 +510,7 @@ class FormationController:
             if not rows.any():
                 return q, rounds
             cmd = self._local_command(q, rows, label, cmd, tau, H, d_ref / H, obstacles, cluster)
-            speed, twist = self._speeds(q, cmd, rows, obstacles)
-            bound = guard_bound(cmd.clearance_m, f)
-            wants = self._wants(bound, speed, cmd)
+            speed, twist, bound, wants = self._guard(q, cmd, rows, obstacles)
 
     def _exact_gaps(self, q, i, j, dist, exact, which):
         """The exact gaps of the pairs ``which`` (a mask) at q, into dist and exact (in place):
@@ -515,6 +522,22 @@ class FormationController:
                 q, ag.length_m, ag.width_m, i[which], j[which], self._numba
             ).dist
             exact[which] = True
+
+    def _guard(self, q, cmd: Command, rows, obstacles: Obstacles):
+        """For the agents ``rows``: how fast their points can move and the cars' twists
+        (:meth:`_speeds`), the guard bound of each agent's clearance (:func:`guard_bound`)
+        and the sub-step it asks for (:meth:`_wants`); in one compiled loop where no car is
+        among ``rows`` (kernels.holonomic_wants, the same operations)."""
+        ag, f = self.agents, self.params.guard_fraction
+        if self._numba and kernels.HAVE_NUMBA and not (self._car & rows).any():
+            speed, bound, wants = kernels.holonomic_wants(
+                cmd.u, rows, ag.max_speed_mps, ag.max_turn_rate_radps, ag.half_diagonal_m,
+                cmd.clearance_m, f, GUARD_FLOOR_M, cmd.obstacle_time_s,
+            )  # fmt: skip
+            return speed, None, bound, wants
+        speed, twist = self._speeds(q, cmd, rows, obstacles)
+        bound = guard_bound(cmd.clearance_m, f)
+        return speed, twist, bound, self._wants(bound, speed, cmd)
 
     def _wants(self, bound, speed, cmd: Command):
         """The sub-step each agent asks for: its guard bound over its speed, and at most its
@@ -595,8 +618,7 @@ class FormationController:
         track = macro.tracking
         q_ref[track] += tau[track, None] * ref_rate[track]
         q_ref_dot[track] = ref_rate[track]
-        repulse = self._repulse(grad)
-        u = self._law(q, q_ref, q_ref_dot, macro.rho, repulse)
+        repulse, u = self._repulse_and_law(grad, q, q_ref, q_ref_dot, macro.rho)
         return dataclasses.replace(
             macro,
             q_ref=q_ref,

@@ -397,14 +397,18 @@ def _local_pairs(x, y, ii, jj, rows, label, comm, r, half_w, slope_m, horizon):
                 u = max(d - half_w[a] - half_w[b], 0.0)
                 ub[a] = min(ub[a], u)
                 ub[b] = min(ub[b], u)
+    out_i, out_j = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
+    n = 0
     for k in range(m):
         if keep[k]:
             a, b = ii[k], jj[k]
             lb = centre[k] - r[a] - r[b] - BOUND_SLACK_M  # at least the circumscribed gap
             near = lb < slope_m
             least = label[a] == label[b] and (lb <= ub[a] or lb <= ub[b])
-            keep[k] = near or least
-    return keep, sees_ij, sees_ji
+            if near or least:  # kept, in the candidates' order
+                out_i[n], out_j[n], sees_ij[n], sees_ji[n] = a, b, sees_ij[k], sees_ji[k]
+                n += 1
+    return out_i[:n], out_j[:n], sees_ij[:n], sees_ji[:n]
 
 
 def local_pairs(xy, i, j, rows, label, comm_range_m, half_diagonal_m, inscribed_m, slope_m,
@@ -420,7 +424,7 @@ def local_pairs(xy, i, j, rows, label, comm_range_m, half_diagonal_m, inscribed_
     gradient term and every least gap is that of all the pairs, exactly. Compiled; without
     numba, every pair in range with an agent in ``rows`` (the same terms and least gaps)."""
     if use_numba and HAVE_NUMBA:
-        keep, sij, sji = _local_pairs(
+        return _local_pairs(
             np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]),
             np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64),
             np.asarray(rows, dtype=np.bool_), np.asarray(label, dtype=np.int64),
@@ -428,7 +432,6 @@ def local_pairs(xy, i, j, rows, label, comm_range_m, half_diagonal_m, inscribed_
             np.asarray(inscribed_m, dtype=np.float64), float(slope_m),
             np.asarray(horizon_m, dtype=np.float64),
         )  # fmt: skip
-        return i[keep], j[keep], sij[keep], sji[keep]
     i, j, sij, sji = pairs_in_range(xy, i, j, comm_range_m, use_numba=False)
     mine = rows[i] | rows[j]
     return i[mine], j[mine], sij[mine], sji[mine]
@@ -650,6 +653,63 @@ def pair_terms(q, length, width, i, j, sees_ij, sees_ji, which, dist, k, a, b, p
     )  # fmt: skip
 
 
+def _law_terms(grad, q, q_ref, q_ref_dot, rho, c1, c2, limit, gain):
+    n = q.shape[0]
+    repulse, u = np.empty((n, 3)), np.empty((n, 3))
+    for k in range(n):
+        repulse[k, 0] = -(c1 * grad[k, 0])
+        repulse[k, 1] = -(c1 * grad[k, 1])
+        repulse[k, 2] = _np_min(_np_max(-(c2 * grad[k, 2]), -limit[k]), limit[k])
+        for c in range(3):
+            e = q[k, c] - q_ref[k, c]
+            if c == 2:  # potentials.wrap_angle, operation for operation
+                w = np.mod(e + math.pi, 2 * math.pi) - math.pi
+                e = math.pi if w == -math.pi else w
+            u[k, c] = rho[k] * (-gain[c] * e + q_ref_dot[k, c]) + repulse[k, c]
+    return repulse, u
+
+
+def law_terms(grad, q, q_ref, q_ref_dot, rho, c1, c2, limit, gain):
+    """The repulsion -(c1 D_i, c1 E_i, c2 E_i), its heading push bounded by ``limit`` (n,),
+    and u of [49] (the goal term at the rates ``gain`` (3,), gated by rho, plus the
+    repulsion), in one compiled loop: FormationController._repulse and _law, the same
+    operations in the same order (tests/test_scale.py checks them bit for bit)."""
+    return _law_terms(
+        np.ascontiguousarray(grad, dtype=np.float64), np.ascontiguousarray(q, dtype=np.float64),
+        np.ascontiguousarray(q_ref, dtype=np.float64),
+        np.ascontiguousarray(q_ref_dot, dtype=np.float64),
+        np.ascontiguousarray(rho, dtype=np.float64), float(c1), float(c2),
+        np.ascontiguousarray(limit, dtype=np.float64), np.asarray(gain, dtype=np.float64),
+    )  # fmt: skip
+
+
+def _holonomic_wants(u, rows, max_speed, max_turn, r, clearance, f, floor, obstacle_time):
+    n = u.shape[0]
+    speed, bound, wants = np.empty(n), np.empty(n), np.empty(n)
+    for k in range(n):
+        v = _np_min(math.hypot(u[k, 0], u[k, 1]), max_speed[k])
+        v = v + _np_min(abs(u[k, 2]), max_turn[k]) * r[k]
+        speed[k] = v if rows[k] else 0.0
+        g = clearance[k]
+        bound[k] = _np_max(_np_min(f * g, g - floor), 0.0) / 2
+        w = bound[k] / speed[k] if speed[k] > 0 else np.inf
+        wants[k] = _np_min(w, obstacle_time[k])
+    return speed, bound, wants
+
+
+def holonomic_wants(u, rows, max_speed, max_turn, r, clearance, f, floor, obstacle_time):
+    """For holonomic agents under the command u: how fast each one's points can move (0
+    outside ``rows``), its guard bound from its clearance and the sub-step it asks for, in
+    one compiled loop: FormationController._speeds, guard_bound and _wants, the same
+    operations (tests/test_scale.py checks them bit for bit)."""
+    return _holonomic_wants(
+        np.ascontiguousarray(u, dtype=np.float64), np.asarray(rows, dtype=np.bool_),
+        np.asarray(max_speed, dtype=np.float64), np.asarray(max_turn, dtype=np.float64),
+        np.asarray(r, dtype=np.float64), np.asarray(clearance, dtype=np.float64), float(f),
+        float(floor), np.asarray(obstacle_time, dtype=np.float64),
+    )  # fmt: skip
+
+
 def _np_max(x, y):
     """np.maximum of two floats: y where they are equal (the sign of a zero), NaN kept."""
     return x if x > y or x != x else y
@@ -778,6 +838,8 @@ if HAVE_NUMBA:
     _np_max = _jit(_np_max)
     _np_min = _jit(_np_min)
     _guarded_move = _jit(_guarded_move)
+    _law_terms = _jit(_law_terms)
+    _holonomic_wants = _jit(_holonomic_wants)
     _repulsion_slope = _jit(_repulsion_slope)
     _pair_terms = _jit(_pair_terms)
     _gap_bounds = _jit(_gap_bounds)
