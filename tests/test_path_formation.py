@@ -211,3 +211,44 @@ def test_smoothing_bounds_the_curvature_and_stays_near_the_road():
         assert np.allclose(p[0], raw[0]) and np.allclose(p[-1], raw[-1])  # the ends stay
     straight = smooth_path([[0, 0], [10, 0], [20, 0]], kmax)
     assert np.allclose(straight[:, 1], 0.0)
+
+
+def test_the_compiled_path_poses_are_the_numpy_ones(monkeypatch):
+    """centre_at, heading_at and reference through kernels.path_* give numpy's results bit
+    for bit, on random polylines, on a resampled one (every segment 0.5 m: both knots of a
+    segment at its midpoint, where rounding used to put them out of order) and off both
+    ends; the knots are in order."""
+    from rect_platoon.core import kernels
+
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(5)
+    for trial in range(120):
+        m = int(rng.integers(2, 40))
+        if trial % 3 == 0:
+            pts = np.column_stack([np.arange(m) * 0.5, np.cumsum(rng.normal(size=m) * 0.05)])
+        else:
+            scale = rng.choice([0.01, 1.0, 10.0], size=(m, 1))
+            pts = np.cumsum(rng.normal(size=(m, 2)) * scale, axis=0)
+        blend = float(rng.choice([1e-4, 2.0, 50.0]))
+        shape = Formation("lattice", 4, spacing_m=3.0, inner_radius_m=3.0, outer_radius_m=5.0)
+        path = PathFormation(shape, pts, 6.0, blend_m=blend)  # slots off the line too
+        assert np.all(np.diff(path.knot_s) >= 0), trial
+        path.axle_ahead_m[:] = rng.uniform(0.0, 2.0, 4)
+        s = np.concatenate(
+            [rng.uniform(-10, path.length_m + 10, 40), path.arc, path.knot_s, [-1e9, 1e9]]
+        )
+        grid = s[: len(s) // 2 * 2].reshape(-1, 2)  # a 2-d query keeps its shape
+        got = [*path.heading_at(s), *path.centre_at(grid)]
+        fresh = []
+        for t in (0.0, 3.3, 1e4):
+            path._ref_at = None
+            fresh += path.reference(t)
+        monkeypatch.setattr(kernels, "HAVE_NUMBA", False)
+        want = [*path.heading_at(s), *path.centre_at(grid)]
+        for t in (0.0, 3.3, 1e4):
+            path._ref_at = None
+            want += path.reference(t)
+        monkeypatch.setattr(kernels, "HAVE_NUMBA", True)
+        for a, b in zip(got + fresh, want):
+            assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64)), trial

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from . import kernels
 from .geometry import point_rect
 
 TRANSLATING = ("line", "lattice", "column", "v", "figure_eight", "points")
@@ -279,6 +280,12 @@ class PathFormation:
         kh[0::2], kh[1::2] = self.seg_heading[:-1], self.seg_heading[1:]
         if not len(inner):
             ks, kh = np.array([0.0]), self.seg_heading[:1]
+        # where a segment is at most 2 blend_m long its two knots are both its midpoint, and
+        # rounding may put the second an ulp before the first; np.interp and searchsorted
+        # need them in order (out of order, numpy's interp depends on where its search
+        # guessed: measured, up to 1e-13 rad apart on the same arcs), so they are made so
+        # (both have the segment's heading: nothing else changes)
+        ks = np.maximum.accumulate(ks)
         self.knot_s, self.knot_h = ks, kh
         # each slot's reference has its own arc length and speed (a road reference splits
         # and re-forms: :class:`rect_platoon.sumo_bridge.route.YieldingReference`); together
@@ -440,6 +447,9 @@ class PathFormation:
         """The continuous path heading at arc lengths s, and its derivative d heading / ds."""
         s = np.asarray(s, dtype=float)
         ks, kh = self.knot_s, self.knot_h
+        if kernels.HAVE_NUMBA:  # the same operations, one compiled loop
+            heading, slope = kernels.path_headings(s.reshape(-1), ks, kh)
+            return heading.reshape(s.shape), slope.reshape(s.shape)
         heading = np.interp(s, ks, kh)
         if len(ks) < 2:
             return heading, np.zeros(s.shape)
@@ -452,6 +462,9 @@ class PathFormation:
     def centre_at(self, s):
         """Points of the polyline at arc lengths s (straight on beyond both ends), and d/ds."""
         s = np.asarray(s, dtype=float)
+        if kernels.HAVE_NUMBA:  # the same operations, one compiled loop
+            c, u = kernels.path_centres(s.reshape(-1), self.arc, self.points, self.seg_dir)
+            return c.reshape(s.shape + (2,)), u.reshape(s.shape + (2,))
         k = np.searchsorted(self.arc, s, side="right") - 1  # np.clip is slow on small arrays
         k = np.minimum(np.maximum(k, 0), len(self.seg_len) - 1)
         u = self.seg_dir[k]
@@ -470,6 +483,12 @@ class PathFormation:
         cached = self._ref_at
         if cached is not None and cached[0].tobytes() == s.tobytes():
             _, q, dxy, dh = cached  # the poses and their rates along the path hang on s alone
+        elif kernels.HAVE_NUMBA:  # centre_at, heading_at and the lines below, compiled
+            q, dxy, dh = kernels.path_poses(
+                s, self.offsets[:, 1], self.axle_ahead_m, self.offsets[:, 2], self.arc,
+                self.points, self.seg_dir, self.knot_s, self.knot_h,
+            )  # fmt: skip
+            self._ref_at = (s.copy(), q, dxy, dh)
         else:
             y = self.offsets[:, 1]
             a = self.axle_ahead_m

@@ -827,8 +827,126 @@ def components(n: int, i, j) -> np.ndarray:
     return first[label]
 
 
+# ----- a path's poses (PathFormation) ---------------------------------------------------------
+def _upper(xs, x):
+    """The first index of the sorted xs whose value is above x (numpy's searchsorted with
+    side="right"; a nan x goes after everything, as there)."""
+    lo, hi = 0, xs.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if x < xs[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+def _interp(x, xp, fp):
+    """np.interp(x, xp, fp) for one x, numpy's branches and formula (its compiled_base.c)."""
+    n = xp.shape[0]
+    if n == 1 or x < xp[0]:
+        return fp[0]
+    if x > xp[n - 1]:
+        return fp[n - 1]
+    j = _upper(xp, x) - 1
+    if j >= n - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    out = slope * (x - xp[j]) + fp[j]
+    if math.isnan(out):  # numpy's: try from the other end, then the flat value
+        out = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(out) and fp[j] == fp[j + 1]:
+            out = fp[j]
+    return out
+
+
+def _path_heading1(s, ks, kh):
+    heading = _interp(s, ks, kh)
+    m = ks.shape[0]
+    if m < 2:
+        return heading, 0.0
+    k = min(max(_upper(ks, s) - 1, 0), m - 2)
+    span = ks[k + 1] - ks[k]
+    if s >= ks[0] and s < ks[m - 1] and span > 0:
+        return heading, (kh[k + 1] - kh[k]) / span
+    return heading, 0.0
+
+
+def _path_centre1(s, arc, points, seg_dir):
+    k = min(max(_upper(arc, s) - 1, 0), seg_dir.shape[0] - 1)
+    ux, uy = seg_dir[k, 0], seg_dir[k, 1]
+    return points[k, 0] + (s - arc[k]) * ux, points[k, 1] + (s - arc[k]) * uy, ux, uy
+
+
+def _path_headings(s, ks, kh):
+    n = s.shape[0]
+    heading, slope = np.empty(n), np.empty(n)
+    for m in range(n):
+        heading[m], slope[m] = _path_heading1(s[m], ks, kh)
+    return heading, slope
+
+
+def _path_centres(s, arc, points, seg_dir):
+    n = s.shape[0]
+    c, u = np.empty((n, 2)), np.empty((n, 2))
+    for m in range(n):
+        c[m, 0], c[m, 1], u[m, 0], u[m, 1] = _path_centre1(s[m], arc, points, seg_dir)
+    return c, u
+
+
+def _path_poses(s, y, a, phi, arc, points, seg_dir, ks, kh):
+    n = s.shape[0]
+    q, dxy, dh = np.empty((n, 3)), np.empty((n, 2)), np.empty(n)
+    for m in range(n):
+        cx, cy, ux, uy = _path_centre1(s[m], arc, points, seg_dir)
+        h, slope = _path_heading1(s[m], ks, kh)
+        ch, sh = math.cos(h), math.sin(h)
+        q[m, 0] = (cx + y[m] * -sh) + a[m] * ch
+        q[m, 1] = (cy + y[m] * ch) + a[m] * sh
+        q[m, 2] = h + phi[m]
+        dxy[m, 0] = ux + (a[m] * -sh - y[m] * ch) * slope
+        dxy[m, 1] = uy + (a[m] * ch - y[m] * sh) * slope
+        dh[m] = slope
+    return q, dxy, dh
+
+
+def _f64(a):
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def path_headings(s, knot_s, knot_h):
+    """PathFormation.heading_at's numpy operations for the flat arc lengths s (m,) in one
+    compiled loop: the heading at each and its derivative (tests/test_formations.py checks
+    them bit for bit)."""
+    return _path_headings(_f64(s), _f64(knot_s), _f64(knot_h))
+
+
+def path_centres(s, arc, points, seg_dir):
+    """PathFormation.centre_at's for the flat arc lengths s (m,): (m, 2) points and (m, 2)
+    unit directions."""
+    return _path_centres(_f64(s), _f64(arc), _f64(points), _f64(seg_dir))
+
+
+def path_poses(s, y, a, phi, arc, points, seg_dir, knot_s, knot_h):
+    """PathFormation.reference's poses (n, 3) at the slots' arcs s, with their rates along
+    the path d(x, y)/ds (n, 2) and d heading/ds (n,): slot offsets y to the left, axles a
+    behind the centre, heading offsets phi; the numpy operations of centre_at, heading_at and
+    reference in their order, in one compiled loop."""
+    return _path_poses(
+        _f64(s), _f64(y), _f64(a), _f64(phi), _f64(arc), _f64(points), _f64(seg_dir),
+        _f64(knot_s), _f64(knot_h),
+    )  # fmt: skip
+
+
 if HAVE_NUMBA:
     _jit = numba.njit(cache=True, nogil=True)
+    _upper = _jit(_upper)
+    _interp = _jit(_interp)
+    _path_heading1 = _jit(_path_heading1)
+    _path_centre1 = _jit(_path_centre1)
+    _path_headings = _jit(_path_headings)
+    _path_centres = _jit(_path_centres)
+    _path_poses = _jit(_path_poses)
     _components = _jit(_components)
     _pairs_in_range = _jit(_pairs_in_range)
     _moved_farther = _jit(_moved_farther)
