@@ -252,3 +252,37 @@ def test_the_compiled_path_poses_are_the_numpy_ones(monkeypatch):
         monkeypatch.setattr(kernels, "HAVE_NUMBA", True)
         for a, b in zip(got + fresh, want):
             assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64)), trial
+
+
+def test_the_compiled_blocked_samples_are_the_numpy_ones(monkeypatch):
+    """blocked_samples through kernels.first_blocked finds the same first blocked sample of
+    every obstacle and slot as numpy's broadcast, with and without a mask, for rectangles and
+    circles on, beside, behind and across a curved lane."""
+    from rect_platoon.core import kernels
+
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(8)
+    shape = Formation("lattice", 4, spacing_m=3.0, inner_radius_m=3.0, outer_radius_m=5.0)
+    path = PathFormation(shape, L_PATH, 4.0, start_m=10.0)
+    blocked_somewhere = 0
+    for trial in range(150):
+        t = float(rng.uniform(0, 15))
+        ref, _ = path.reference(t)
+        lane = ref[rng.integers(0, 4, 12), :2] + rng.normal(scale=6.0, size=(12, 2))
+        nr = int(rng.integers(0, 8))
+        rects = np.column_stack([
+            lane[:nr], rng.uniform(-np.pi, np.pi, nr), rng.uniform(0.5, 12, nr),
+            rng.uniform(0.5, 3, nr),
+        ])  # fmt: skip
+        circles = np.column_stack([lane[nr:], rng.uniform(0.1, 2, 12 - nr)])
+        mask = rng.random((12, 4)) < 0.7 if trial % 2 else None
+        args = (t, rects, circles, 1.2, float(rng.uniform(0.2, 25)))
+        got_k, got_h = path.blocked_samples(*args, ref=ref, mask=mask)
+        monkeypatch.setattr(kernels, "HAVE_NUMBA", False)
+        want_k, want_h = path.blocked_samples(*args, ref=ref, mask=mask)
+        monkeypatch.setattr(kernels, "HAVE_NUMBA", True)
+        assert got_k.dtype == want_k.dtype and np.array_equal(got_k, want_k), trial
+        assert np.array_equal(got_h, want_h), trial
+        blocked_somewhere += int((want_k < want_h.shape[1]).any())
+    assert blocked_somewhere > 50  # the layouts do block lanes

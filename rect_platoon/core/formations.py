@@ -416,9 +416,11 @@ class PathFormation:
         # (queued behind the platoon, waiting in the junction it turns through) does not
         if ref is None:
             ref, _ = self.reference(t)
-        fwd = np.stack([np.cos(ref[:, 2]), np.sin(ref[:, 2])], axis=-1)
         rects = np.asarray(rects, dtype=float).reshape(-1, 5)
         circles = np.asarray(circles, dtype=float).reshape(-1, 3)
+        if kernels.HAVE_NUMBA:  # the operations below, compiled, stopping at the first
+            return kernels.first_blocked(px, py, rects, circles, ref, half_width_m, mask), h
+        fwd = np.stack([np.cos(ref[:, 2]), np.sin(ref[:, 2])], axis=-1)
         # every obstacle against every slot's lane samples at once: (obstacles, slots, samples)
         rect_d = point_rect(px[None], py[None], *rects.T[:, :, None, None]).dist
         circle_d = np.hypot(

@@ -938,8 +938,52 @@ def path_poses(s, y, a, phi, arc, points, seg_dir, knot_s, knot_h):
     )  # fmt: skip
 
 
+def _first_blocked(px, py, rects, circles, ref, half_width, mask, use_mask):
+    n_r, n_c = rects.shape[0], circles.shape[0]
+    n, m = px.shape
+    k = np.full((n_r + n_c, n), m, dtype=np.int64)
+    for i in range(n):
+        fx, fy = math.cos(ref[i, 2]), math.sin(ref[i, 2])
+        for o in range(n_r + n_c):
+            if use_mask and not mask[o, i]:
+                continue
+            row = rects[o] if o < n_r else circles[o - n_r]
+            if not ((row[0] - ref[i, 0]) * fx + (row[1] - ref[i, 1]) * fy > 0):
+                continue  # not ahead of the slot's reference
+            for j in range(m):
+                if o < n_r:  # point_rect of geometry.py
+                    c, s = math.cos(row[2]), math.sin(row[2])
+                    dx, dy = px[i, j] - row[0], py[i, j] - row[1]
+                    lx, ly = c * dx + s * dy, -s * dx + c * dy
+                    hb, ha = row[3] / 2, row[4] / 2
+                    qx = _np_min(_np_max(lx, -hb), hb)
+                    qy = _np_min(_np_max(ly, -ha), ha)
+                    d = math.hypot(lx - qx, ly - qy)
+                else:
+                    d = math.hypot(px[i, j] - row[0], py[i, j] - row[1]) - row[2]
+                if d < half_width:
+                    k[o, i] = j
+                    break
+    return k
+
+
+def first_blocked(px, py, rects, circles, ref, half_width, mask=None):
+    """PathFormation.blocked_samples's scan: for each obstacle (rectangles (r, 5), then
+    circles (c, 3)) and slot, the first of the slot's lane points (px, py) (n, m) closer to
+    the obstacle than ``half_width`` (m where none is, or the obstacle is not ahead of the
+    slot's reference pose ``ref`` (n, 3), or ``mask`` (obstacles, n) says it may not block
+    it); numpy's operations, in one compiled loop that stops at the first blocked point."""
+    use_mask = mask is not None
+    mask = np.ones((0, 0), dtype=np.bool_) if mask is None else np.asarray(mask, dtype=np.bool_)
+    return _first_blocked(
+        _f64(px), _f64(py), _f64(rects).reshape(-1, 5), _f64(circles).reshape(-1, 3),
+        _f64(ref), float(half_width), mask, use_mask,
+    )  # fmt: skip
+
+
 if HAVE_NUMBA:
     _jit = numba.njit(cache=True, nogil=True)
+    _first_blocked = _jit(_first_blocked)
     _upper = _jit(_upper)
     _interp = _jit(_interp)
     _path_heading1 = _jit(_path_heading1)
