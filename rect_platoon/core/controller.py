@@ -40,7 +40,7 @@ import numpy as np
 
 from . import kernels
 from .avoidance import AGENT, CIRCLE, RECT, TRACKING, Avoidance
-from .formations import Formation
+from .formations import Formation, PathFormation
 from .geometry import point_rect, rect_circle_distance
 from .kernels import (
     accumulate_pairs,
@@ -945,6 +945,11 @@ def warm_up(params: ControlParams) -> None:
     kernels.sweep_separation1(0.0, 0.0, 0.0, 3.0, 1.0, 5.0, 0.0, 4.0, 0.5, 0.2, 3.0, 1.0)
     kernels.vertices1(0.0, 0.0, 0.1, 3.0, 1.0, 0.5)
     kernels.components(3, np.array([0, 1]), np.array([1, 2]))  # the clusters of _advance
+    # a road-following formation's poses and lane scan (the plug-in's every step)
+    path = PathFormation(_Formation("column", 2, spacing_m=5.0), [[0, 0], [9, 0], [9, 9]], 1.0)
+    path.reference(0.0)
+    path.blocked_samples(0.0, near.rects, near.circles, 1.0, 2.0)
+    path.blocked_samples(0.0, near.rects, near.circles, 1.0, 2.0, mask=np.ones((4, 2), bool))
 
 
 __all__ = [

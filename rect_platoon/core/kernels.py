@@ -974,7 +974,7 @@ def first_blocked(px, py, rects, circles, ref, half_width, mask=None):
     slot's reference pose ``ref`` (n, 3), or ``mask`` (obstacles, n) says it may not block
     it); numpy's operations, in one compiled loop that stops at the first blocked point."""
     use_mask = mask is not None
-    mask = np.ones((0, 0), dtype=np.bool_) if mask is None else np.asarray(mask, dtype=np.bool_)
+    mask = np.ones((0, 0), np.bool_) if mask is None else np.ascontiguousarray(mask, np.bool_)
     return _first_blocked(
         _f64(px), _f64(py), _f64(rects).reshape(-1, 5), _f64(circles).reshape(-1, 3),
         _f64(ref), float(half_width), mask, use_mask,
