@@ -472,6 +472,24 @@ class PathFormation:
         u = self.seg_dir[k]
         return self.points[k] + (s - self.arc[k])[..., None] * u, u
 
+    def _poses(self, s):
+        """The slots' poses (n, 3) at their arcs s, and their rates along the path: d(x, y)/ds
+        (n, 2) and d heading/ds (n,) (see :meth:`reference`)."""
+        y, a = self.offsets[:, 1], self.axle_ahead_m
+        if kernels.HAVE_NUMBA:  # the operations below (centre_at, heading_at too), compiled
+            return kernels.path_poses(
+                s, y, a, self.offsets[:, 2], self.arc, self.points, self.seg_dir, self.knot_s,
+                self.knot_h,
+            )  # fmt: skip
+        c, dc = self.centre_at(s)
+        h, dh = self.heading_at(s)
+        e = np.stack([np.cos(h), np.sin(h)], axis=-1)
+        normal = np.stack([-np.sin(h), np.cos(h)], axis=-1)
+        # d normal / ds = -e dh/ds, d e / ds = normal dh/ds
+        xy = c + y[:, None] * normal + a[:, None] * e
+        dxy = dc + (a[:, None] * normal - y[:, None] * e) * dh[:, None]
+        return np.column_stack([xy, h + self.offsets[:, 2]]), dxy, dh
+
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """q_if(t) and qdot_if(t), each of shape (n, 3).
 
@@ -485,23 +503,8 @@ class PathFormation:
         cached = self._ref_at
         if cached is not None and cached[0].tobytes() == s.tobytes():
             _, q, dxy, dh = cached  # the poses and their rates along the path hang on s alone
-        elif kernels.HAVE_NUMBA:  # centre_at, heading_at and the lines below, compiled
-            q, dxy, dh = kernels.path_poses(
-                s, self.offsets[:, 1], self.axle_ahead_m, self.offsets[:, 2], self.arc,
-                self.points, self.seg_dir, self.knot_s, self.knot_h,
-            )  # fmt: skip
-            self._ref_at = (s.copy(), q, dxy, dh)
         else:
-            y = self.offsets[:, 1]
-            a = self.axle_ahead_m
-            c, dc = self.centre_at(s)
-            h, dh = self.heading_at(s)
-            e = np.stack([np.cos(h), np.sin(h)], axis=-1)
-            normal = np.stack([-np.sin(h), np.cos(h)], axis=-1)
-            # d normal / ds = -e dh/ds, d e / ds = normal dh/ds
-            xy = c + y[:, None] * normal + a[:, None] * e
-            dxy = dc + (a[:, None] * normal - y[:, None] * e) * dh[:, None]
-            q = np.column_stack([xy, h + self.offsets[:, 2]])
+            q, dxy, dh = self._poses(s)
             self._ref_at = (s.copy(), q, dxy, dh)
         qd = np.column_stack([dxy * sdot[:, None], dh * sdot])
         return q.copy(), qd

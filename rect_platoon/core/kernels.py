@@ -23,6 +23,11 @@ except ImportError:  # pragma: no cover - numba is a dependency; this keeps the 
     HAVE_NUMBA = False
 
 
+def _f64(a):
+    """``a`` as a C-contiguous float64 array (one compiled version of a kernel per layout)."""
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
 def _point_rect2(px, py, x, y, c, s, hb, ha):
     """point_rect of geometry.py for one point and one rectangle (cos, sin given), without
     its square root: (squared distance, closest point, offset from it in the body frame)."""
@@ -675,11 +680,8 @@ def law_terms(grad, q, q_ref, q_ref_dot, rho, c1, c2, limit, gain):
     repulsion), in one compiled loop: FormationController._repulse and _law, the same
     operations in the same order (tests/test_scale.py checks them bit for bit)."""
     return _law_terms(
-        np.ascontiguousarray(grad, dtype=np.float64), np.ascontiguousarray(q, dtype=np.float64),
-        np.ascontiguousarray(q_ref, dtype=np.float64),
-        np.ascontiguousarray(q_ref_dot, dtype=np.float64),
-        np.ascontiguousarray(rho, dtype=np.float64), float(c1), float(c2),
-        np.ascontiguousarray(limit, dtype=np.float64), np.asarray(gain, dtype=np.float64),
+        _f64(grad), _f64(q), _f64(q_ref), _f64(q_ref_dot), _f64(rho), float(c1), float(c2),
+        _f64(limit), _f64(gain),
     )  # fmt: skip
 
 
@@ -703,10 +705,8 @@ def holonomic_wants(u, rows, max_speed, max_turn, r, clearance, f, floor, obstac
     one compiled loop: FormationController._speeds, guard_bound and _wants, the same
     operations (tests/test_scale.py checks them bit for bit)."""
     return _holonomic_wants(
-        np.ascontiguousarray(u, dtype=np.float64), np.asarray(rows, dtype=np.bool_),
-        np.asarray(max_speed, dtype=np.float64), np.asarray(max_turn, dtype=np.float64),
-        np.asarray(r, dtype=np.float64), np.asarray(clearance, dtype=np.float64), float(f),
-        float(floor), np.asarray(obstacle_time, dtype=np.float64),
+        _f64(u), np.asarray(rows, dtype=np.bool_), _f64(max_speed), _f64(max_turn), _f64(r),
+        _f64(clearance), float(f), float(floor), _f64(obstacle_time),
     )  # fmt: skip
 
 
@@ -841,14 +841,15 @@ def _upper(xs, x):
     return lo
 
 
-def _interp(x, xp, fp):
-    """np.interp(x, xp, fp) for one x, numpy's branches and formula (its compiled_base.c)."""
+def _interp(x, xp, fp, up):
+    """np.interp(x, xp, fp) for one x, numpy's branches and formula (its compiled_base.c);
+    ``up`` is _upper(xp, x)."""
     n = xp.shape[0]
     if n == 1 or x < xp[0]:
         return fp[0]
     if x > xp[n - 1]:
         return fp[n - 1]
-    j = _upper(xp, x) - 1
+    j = up - 1
     if j >= n - 1 or xp[j] == x:
         return fp[j]
     slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
@@ -861,11 +862,12 @@ def _interp(x, xp, fp):
 
 
 def _path_heading1(s, ks, kh):
-    heading = _interp(s, ks, kh)
+    up = _upper(ks, s)
+    heading = _interp(s, ks, kh, up)
     m = ks.shape[0]
     if m < 2:
         return heading, 0.0
-    k = min(max(_upper(ks, s) - 1, 0), m - 2)
+    k = min(max(up - 1, 0), m - 2)
     span = ks[k + 1] - ks[k]
     if s >= ks[0] and s < ks[m - 1] and span > 0:
         return heading, (kh[k + 1] - kh[k]) / span
@@ -874,8 +876,8 @@ def _path_heading1(s, ks, kh):
 
 def _path_centre1(s, arc, points, seg_dir):
     k = min(max(_upper(arc, s) - 1, 0), seg_dir.shape[0] - 1)
-    ux, uy = seg_dir[k, 0], seg_dir[k, 1]
-    return points[k, 0] + (s - arc[k]) * ux, points[k, 1] + (s - arc[k]) * uy, ux, uy
+    ux, uy, along = seg_dir[k, 0], seg_dir[k, 1], s - arc[k]
+    return points[k, 0] + along * ux, points[k, 1] + along * uy, ux, uy
 
 
 def _path_headings(s, ks, kh):
@@ -910,14 +912,10 @@ def _path_poses(s, y, a, phi, arc, points, seg_dir, ks, kh):
     return q, dxy, dh
 
 
-def _f64(a):
-    return np.ascontiguousarray(a, dtype=np.float64)
-
-
 def path_headings(s, knot_s, knot_h):
     """PathFormation.heading_at's numpy operations for the flat arc lengths s (m,) in one
-    compiled loop: the heading at each and its derivative (tests/test_formations.py checks
-    them bit for bit)."""
+    compiled loop: the heading at each and its derivative (tests/test_path_formation.py
+    checks them bit for bit)."""
     return _path_headings(_f64(s), _f64(knot_s), _f64(knot_h))
 
 
