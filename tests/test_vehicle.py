@@ -18,6 +18,7 @@ from rect_platoon.core.controller import FormationController
 from rect_platoon.core.formations import Formation
 from rect_platoon.core.model import Agents, ControlParams, Obstacles
 from rect_platoon.core.vehicle import (
+    KEEP_GEAR_SHARE,
     arc_motion,
     free_way_m,
     limited_speed,
@@ -166,7 +167,6 @@ def test_nearest_twist_is_feasible_and_nearest():
 
 
 def test_a_kept_gear_holds_while_driving_that_way_does_well_and_not_into_the_push():
-    from rect_platoon.core.vehicle import KEEP_GEAR_SHARE
 
     rng = np.random.default_rng(7)
     n = 2000
@@ -217,6 +217,43 @@ def test_a_kept_gear_holds_while_driving_that_way_does_well_and_not_into_the_pus
     # a command straight behind the car: driving on does not help, and it backs up
     v_back, _ = nearest_twist(np.array([[-3.0, 0.0, 0.0]]), [0.0], 2.0, 0.35, lam, [True], [1.0])
     assert v_back[0] == pytest.approx(-3.0)
+
+
+def test_the_compiled_nearest_twist_is_the_numpy_one():
+    """kernels.nearest_twist gives vehicle.nearest_twist's twists bit for bit: random commands
+    with and without reversing, kept gears and pushes, and the ties and zeros that pick a
+    candidate (commands of zero, along or across the heading, a push of zero)."""
+    from rect_platoon.core import kernels
+
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(11)
+    n = 3000
+    u, heading, wheelbase, km = _random_commands(rng, n)
+    u[::7] = 0.0  # standing still
+    u[1::7, 1] = 0.0  # along the heading where heading is 0
+    heading[1::7] = 0.0
+    u[2::7, 0] = 0.0
+    heading[2::7] = 0.0  # straight across
+    u[3::7, 2] = 0.0
+    reverse = rng.random(n) < 0.5
+    gear = rng.choice([-1.0, 0.0, 1.0], n)
+    push = rng.normal(0, 3, (n, 3)) * (rng.random(n) < 0.5)[:, None]
+    for lam in (0.0, 1.0, 4.0):
+        cases = [(None, None), (gear, None), (gear, push)]
+        for keep_gear, pushed in cases:
+            want = nearest_twist(u, heading, wheelbase, km, lam, reverse, keep_gear, pushed)
+            got = kernels.nearest_twist(
+                u, heading, wheelbase, km, lam, reverse, keep_gear, pushed, KEEP_GEAR_SHARE
+            )
+            for a, b in zip(got, want):
+                assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64))
+    # one car and scalars, as the controller passes them
+    one = nearest_twist(u[:1], heading[:1], 2.5, 0.3, 1.0, [True], [1.0], push[:1])
+    got = kernels.nearest_twist(
+        u[:1], heading[:1], 2.5, 0.3, 1.0, [True], [1.0], push[:1], KEEP_GEAR_SHARE
+    )
+    assert all(np.array_equal(a, b) for a, b in zip(got, one))
 
 
 def test_a_car_following_a_moving_slot_keeps_its_gear_and_the_circle_forms(tmp_path):

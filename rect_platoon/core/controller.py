@@ -54,6 +54,7 @@ from .neighbours import neighbour_pairs, obstacle_candidates
 from .potentials import wrap_angle
 from .vehicle import (
     KEEP_GEAR_GAP_M,
+    KEEP_GEAR_SHARE,
     arc_motion,
     free_way_m,
     limited_speed,
@@ -711,15 +712,8 @@ class FormationController:
         keeps = (state == 0) & cmd.tracking[car] & reverse
         keeps &= cmd.clearance_m[car] >= KEEP_GEAR_GAP_M
         keep_gear = np.where(keeps, self._gear[car], 0.0) if keeps.any() else None
-        v, kappa = nearest_twist(
-            u,
-            q[car, 2],
-            wheelbase,
-            km,
-            p.car_heading_weight_m,
-            reverse,
-            keep_gear,
-            cmd.repulse[car],
+        v, kappa = self._nearest_twist(
+            u, q[car, 2], wheelbase, km, reverse, keep_gear, cmd.repulse[car]
         )
         # Choice: a car that follows its moving slot forwards only and stands though its
         # command does not (the slot is behind it) turns about (vehicle.turn_about) unless
@@ -735,6 +729,16 @@ class FormationController:
             self._clear_arc_twist(q, cmd, car, u, v, kappa, reverse, obstacles)
         turn_cap = ag.max_turn_rate_radps[car] / np.maximum(np.abs(v), 1e-12)
         return v, np.minimum(np.maximum(kappa, -turn_cap), turn_cap)
+
+    def _nearest_twist(self, u, heading, wheelbase, km, reverse, keep_gear=None, push=None):
+        """vehicle.nearest_twist at the cars' heading weight, in one compiled loop where numba
+        is (kernels.nearest_twist, the same operations)."""
+        lam = self.params.car_heading_weight_m
+        if self._numba and kernels.HAVE_NUMBA:
+            return kernels.nearest_twist(
+                u, heading, wheelbase, km, lam, reverse, keep_gear, push, KEEP_GEAR_SHARE
+            )
+        return nearest_twist(u, heading, wheelbase, km, lam, reverse, keep_gear, push)
 
     def _clear_arc_twist(self, q, cmd: Command, car, u, v, kappa, reverse, obstacles):
         """Choice (a car on a lane, Avoidance._follow_lane): the obstacle potential [32] is
@@ -760,17 +764,16 @@ class FormationController:
         between agents is kept either way. Safety does not rest on this: the guard holds
         whatever the twist.
         """
-        ag, p = self.agents, self.params
+        ag = self.agents
         idx = np.flatnonzero(car)
         rows = np.flatnonzero(self.avoidance.on_lane[idx] & ~ag.keep_lane[idx])
         if not rows.size:
             return
         c = idx[rows]
         u_a = u[rows] - cmd.repulse[c] + cmd.repulse_agents[c]
-        v_a, k_a = nearest_twist(
-            u_a, q[c, 2], ag.wheelbase_m[c], ag.max_curvature_1pm[c], p.car_heading_weight_m,
-            reverse[rows],
-        )  # fmt: skip
+        v_a, k_a = self._nearest_twist(
+            u_a, q[c, 2], ag.wheelbase_m[c], ag.max_curvature_1pm[c], reverse[rows]
+        )
         for k, i in enumerate(c):
             free = self._free_arc(q, float(v_a[k]), float(k_a[k]), i, obstacles)
             if free is None:
@@ -945,6 +948,7 @@ def warm_up(params: ControlParams) -> None:
     kernels.sweep_separation1(0.0, 0.0, 0.0, 3.0, 1.0, 5.0, 0.0, 4.0, 0.5, 0.2, 3.0, 1.0)
     kernels.vertices1(0.0, 0.0, 0.1, 3.0, 1.0, 0.5)
     kernels.components(3, np.array([0, 1]), np.array([1, 2]))  # the clusters of _advance
+    kernels.nearest_twist(q, q[:, 2], 2.5, 0.3, 1.0, [True] * 3, None, None, KEEP_GEAR_SHARE)
     # a road-following formation's poses and lane scan (the plug-in's every step)
     path = PathFormation(_Formation("column", 2, spacing_m=5.0), [[0, 0], [9, 0], [9, 9]], 1.0)
     path.reference(0.0)

@@ -979,9 +979,115 @@ def first_blocked(px, py, rects, circles, ref, half_width, mask=None):
     )  # fmt: skip
 
 
+def _argmin_np(j, k):
+    """np.argmin of row k of j: the first least value, or the first NaN."""
+    best, low = 0, j[k, 0]
+    if low != low:
+        return 0
+    for c in range(1, j.shape[1]):
+        x = j[k, c]
+        if x != x:
+            return c
+        if x < low:
+            best, low = c, x
+    return best
+
+
+def _nearest_twist(u, c, s, lev, lam2, km, rev, gear, has_gear, push, has_push, share):
+    n = u.shape[0]
+    cand_v, cand_k = np.zeros((n, 6)), np.zeros((n, 6))
+    j, j_same = np.empty((n, 6)), np.empty((n, 6))
+    v_out, k_out = np.empty(n), np.empty(n)
+    for k in range(n):
+        a = c[k] * u[k, 0] + s[k] * u[k, 1]
+        b = -s[k] * u[k, 0] + c[k] * u[k, 1]
+        w = u[k, 2]
+        v0 = a
+        om0 = (lev[k] * b + lam2[k] * w) / (lev[k] * lev[k] + lam2[k])
+        ok0 = (abs(om0) <= km[k] * abs(v0)) and ((v0 >= 0) or rev[k])
+        cand_v[k, 0] = v0
+        cand_k[k, 0] = om0 / v0 if v0 != 0 else 0.0
+        col = 1
+        for sign_k in (1.0, -1.0):
+            kk = sign_k * km[k]
+            v_line = (a + kk * lev[k] * b + lam2[k] * kk * w) / (
+                1.0 + kk * kk * (lev[k] * lev[k]) + lam2[k] * (kk * kk)
+            )
+            for forward in (True, False):
+                v = _np_max(v_line, 0.0) if forward else _np_min(v_line, 0.0)
+                cand_v[k, col] = v
+                cand_k[k, col] = kk if v != 0 else 0.0
+                col += 1
+        for m in range(6):
+            ok = ok0 if m == 0 else (rev[k] if m == 2 or m == 4 else True)
+            if ok:
+                v = cand_v[k, m]
+                om = v * cand_k[k, m]
+                e1, e2, e3 = v - a, om * lev[k] - b, om - w
+                j[k, m] = e1 * e1 + e2 * e2 + lam2[k] * (e3 * e3)
+            else:
+                j[k, m] = np.inf
+        if has_gear:
+            for m in range(6):
+                v = cand_v[k, m]
+                sg = 1.0 if v > 0 else (-1.0 if v < 0 else (0.0 if v == 0 else v))
+                j_same[k, m] = j[k, m] if sg == gear[k] else np.inf
+            kept = _argmin_np(j_same, k)
+            low = j[k, 0]
+            for m in range(1, 6):  # np.min: NaN propagates
+                x = j[k, m]
+                if x != x or low != low:
+                    low = x if x != x else low
+                elif x < low:
+                    low = x
+            gain_kept = j[k, 5] - j_same[k, kept]
+            gain_best = j[k, 5] - low
+            keep = (gain_kept > 0) and (gain_kept >= share * gain_best)
+            if has_push:
+                vk, kk = cand_v[k, kept], cand_k[k, kept]
+                om = vk * kk
+                along_push = (
+                    push[k, 0] * (vk * c[k] - om * lev[k] * s[k])
+                    + push[k, 1] * (vk * s[k] + om * lev[k] * c[k])
+                    + push[k, 2] * om
+                )
+                keep = keep and along_push >= 0
+            if keep:
+                for m in range(6):
+                    v = cand_v[k, m]
+                    sg = 1.0 if v > 0 else (-1.0 if v < 0 else (0.0 if v == 0 else v))
+                    if not (sg == gear[k]) and v != 0:
+                        j[k, m] = np.inf
+        best = _argmin_np(j, k)
+        v_out[k], k_out[k] = cand_v[k, best], cand_k[k, best]
+    return v_out, k_out
+
+
+def nearest_twist(u, heading_rad, wheelbase_m, max_curvature_1pm, heading_weight_m, reverse,
+                  keep_gear, push, share):  # fmt: skip
+    """vehicle.nearest_twist in one compiled loop, numpy's operations and tie-breaks (the
+    cosines and sines are numpy's; tests/test_vehicle.py checks the two bit for bit)."""
+    u = _f64(u).reshape(-1, 3)
+    n = u.shape[0]
+    heading = _f64(np.broadcast_to(heading_rad, (n,)))
+    lev = _f64(0.5 * np.broadcast_to(np.asarray(wheelbase_m, dtype=float), (n,)))
+    lam2 = _f64(np.broadcast_to(np.asarray(heading_weight_m, dtype=float), (n,)) ** 2)
+    km = _f64(np.broadcast_to(max_curvature_1pm, (n,)))
+    rev = np.ascontiguousarray(np.broadcast_to(reverse, (n,)), dtype=np.bool_)
+    has_gear, has_push = keep_gear is not None, push is not None and keep_gear is not None
+    gear = _f64(np.broadcast_to(keep_gear, (n,))) if has_gear else np.zeros(n)
+    push = _f64(push).reshape(-1, 3) if has_push else np.zeros((n, 3))
+    return _nearest_twist(
+        u, np.cos(heading), np.sin(heading), lev, lam2, km, rev, gear, has_gear, push,
+        has_push, float(share),
+    )  # fmt: skip
+
+
 if HAVE_NUMBA:
     _jit = numba.njit(cache=True, nogil=True)
     _first_blocked = _jit(_first_blocked)
+    _argmin_np = _jit(_argmin_np)
+    _nearest_twist = _jit(_nearest_twist)
     _upper = _jit(_upper)
     _interp = _jit(_interp)
     _path_heading1 = _jit(_path_heading1)
