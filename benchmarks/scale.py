@@ -118,6 +118,7 @@ def sumo_cases(n: int, api: str = "libsumo", read: str = "auto"):
     from rect_platoon.core.model import ControlParams
     from rect_platoon.recording import Recorder
     from rect_platoon.sumo_bridge import Platoon, centre_to_front, write_poses
+    from rect_platoon.sumo_bridge.conventions import MATCH_THRESHOLD_M
 
     mod = importlib.import_module(api)
     args = ["sumo", "-n", str(OPEN), "--step-length", str(DT), "--no-step-log", "--no-warnings"]
@@ -157,8 +158,9 @@ def sumo_cases(n: int, api: str = "libsumo", read: str = "auto"):
         for vid, (fx, fy, ang) in zip(ids, front):
             conn.vehicle.getPosition(vid)
             conn.vehicle.getAngle(vid)
-            # positional arguments: libsumo's keyword arguments cost about 1 us a call more
-            conn.vehicle.moveToXY(vid, "", -1, fx + shift[0], fy, ang, 2)
+            # positional arguments (libsumo's keyword arguments cost about 1 us a call more),
+            # the bridge's lane search radius
+            conn.vehicle.moveToXY(vid, "", -1, fx + shift[0], fy, ang, 2, MATCH_THRESHOLD_M)
         conn.simulationStep()
 
     points = tuple(map(tuple, q0))

@@ -16,6 +16,16 @@ import numpy as np
 from .api import direct
 
 INVALID_M = -1073741824.0  # SUMO's INVALID_DOUBLE_VALUE, read for a vehicle not in the network
+# moveToXY's matchThreshold: how far from the given front SUMO looks for the lane to put the
+# vehicle on (with keepRoute=2 it is placed at the front exactly either way; a front farther
+# than this from every lane its class may use is off-road for SUMO). SUMO's default is 100 m,
+# and the search scores every lane of every edge within it: four cars in fokr_bs_demo's town
+# centre (benchmarks/plugin_step.py's 1200 steps) cost 394-595 us a step to write at 100 m,
+# 127-164 at 10 m (SUMO 1.28). 10 m keeps every lane a car's front can be on, and SUMO's lane
+# scoring as it was (it scales distances by at most a lane width, 3.2 m): the same poses,
+# lanes and speeds of every vehicle over 2000 steps of fokr_bs_demo, and the same
+# trajectories in every SUMO scenario of scenarios/ and benchmarks/traffic.py.
+MATCH_THRESHOLD_M = 10.0
 
 
 def sumo_angle_deg_to_heading_rad(angle_deg):
@@ -69,24 +79,27 @@ def write_poses(conn, vehicle_ids, q, lengths, errors=None) -> list[str]:
     """Place each vehicle's rectangle at q (n, 3) with moveToXY, exactly (keepRoute=2).
 
     The angle is always passed explicitly: left to SUMO it takes the nearest lane's angle.
-    The move shows after the next simulationStep. ``errors``: exception classes to catch per
-    vehicle (one SUMO no longer has); the IDs that raised them are returned.
+    SUMO maps the front onto a lane within :data:`MATCH_THRESHOLD_M` of it (none: the
+    vehicle is off-road for SUMO). The move shows after the next simulationStep. ``errors``:
+    exception classes to catch per vehicle (one SUMO no longer has); the IDs that raised them
+    are returned.
     """
     q = np.asarray(q, dtype=float).reshape(-1, 3)
     fx, fy, ang = centre_to_front(q[:, 0], q[:, 1], q[:, 2], np.asarray(lengths, dtype=float))
     move = direct(conn.vehicle.moveToXY)
     xs, ys, angles = fx.tolist(), fy.tolist(), ang.tolist()
+    reach = repeat(MATCH_THRESHOLD_M)
     # the usual case, every vehicle in one map with positional arguments (libsumo's keyword
     # arguments cost about 1 us a call: the bridge at N = 1000 went from about 7 to 5 ms)
     try:
-        deque(map(move, vehicle_ids, repeat(""), repeat(-1), xs, ys, angles, repeat(2)), 0)
+        deque(map(move, vehicle_ids, repeat(""), repeat(-1), xs, ys, angles, repeat(2), reach), 0)
         return []
     except errors or ():
         pass  # one has gone: again one at a time (moving a vehicle twice to a pose is harmless)
     failed = []
     for vid, x, y, a in zip(vehicle_ids, xs, ys, angles):
         try:
-            move(vid, "", -1, x, y, a, 2)
+            move(vid, "", -1, x, y, a, 2, MATCH_THRESHOLD_M)
         except errors or ():
             failed.append(vid)
     return failed
