@@ -343,8 +343,9 @@ class Obstacles:
         return rects, circles <= range_m
 
     def advanced(self, dt_s: float) -> "Obstacles":
-        """The same obstacles dt_s later, each moved at its velocity."""
-        if not self.speeds_mps.any():
+        """The same obstacles dt_s later, each moved at its velocity (itself at dt_s = 0 or
+        when nothing moves)."""
+        if dt_s == 0 or not self.speeds_mps.any():
             return self
         rects, circles = self.rects.copy(), self.circles.copy()
         rects[:, :2] += dt_s * self.rect_velocity

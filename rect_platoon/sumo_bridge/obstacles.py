@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from itertools import chain
 
 import numpy as np
 import shapely
@@ -255,19 +256,22 @@ class Surroundings:
             self._gathers += 1
             self._drop_stale_trails()
             return _Rows(np.zeros((0, 5)), np.zeros((0, 2)), [], [])
-        front = np.array(list(map(direct(vehicle.getPosition), ids)), dtype=float).reshape(-1, 2)
+        get_position = direct(vehicle.getPosition)
+        front = np.fromiter(chain.from_iterable(map(get_position, ids)), float, 2 * len(ids))
+        front = front.reshape(-1, 2)
         # off-road and not moved in the last step: not in the network now
         on = np.flatnonzero(front[:, 0] != INVALID_M)
         seen = self._vehicles
-        for k in on:
-            if ids[k] not in seen:
-                self._vehicle_size(ids[k])
-        sizes = [seen[ids[k]] for k in on]
-        length = np.array([s.length_m for s in sizes], dtype=float)
-        width = np.array([s.width_m for s in sizes], dtype=float)
+        on_ids = [ids[k] for k in on.tolist()]
+        for vid in on_ids:
+            if vid not in seen:
+                self._vehicle_size(vid)
+        sizes = [seen[vid] for vid in on_ids]
+        length = np.fromiter((s.length_m for s in sizes), float, len(sizes))
+        width = np.fromiter((s.width_m for s in sizes), float, len(sizes))
         reach_of = np.column_stack([front[on], np.hypot(length, width) / 2 + length / 2])
         near = np.flatnonzero(_near(q, reach, reach_of, False))
-        ids = [ids[on[k]] for k in near]
+        ids = [on_ids[k] for k in near.tolist()]
         front, length, width = front[on[near]], length[near], width[near]
         angle = np.array(list(map(direct(vehicle.getAngle), ids)), dtype=float)
         parked = list(map(vehicle.isStoppedParking, ids))
