@@ -28,10 +28,10 @@ from rect_platoon.sumo_bridge import (
 )
 
 CFG = Path(sumo.SUMO_HOME) / "tools" / "game" / "fokr_bs_demo.sumocfg"
+# every compiled kernel (numba's dispatchers): a plug-in's construction loads each one its
+# steps use, in the argument layouts they use
 KERNELS = (
-    ("_accumulate", "_rect_rect_pairs", "_rect_rect_all", "point_rect_dist1")
-    + ("segment_rect_dist1", "sweep_separation1", "vertices1", "_scatter_min", "_pairs_in_range")
-    + ("_pair_terms", "_moved_farther", "_law_terms", "_holonomic_wants", "_local_pairs")
+    tuple(n for n, f in vars(kernels).items() if type(f).__name__ == "CPUDispatcher")
     if kernels.HAVE_NUMBA
     else ()
 )

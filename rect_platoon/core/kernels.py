@@ -1002,6 +1002,8 @@ def _nearest_twist(u, c, s, lev, lam2, km, rev, gear, has_gear, push, has_push, 
         a = c[k] * u[k, 0] + s[k] * u[k, 1]
         b = -s[k] * u[k, 0] + c[k] * u[k, 1]
         w = u[k, 2]
+        # the candidates: the unconstrained minimiser, the four half-rays of the curvature
+        # bounds (forward and backward on each), standing still
         v0 = a
         om0 = (lev[k] * b + lam2[k] * w) / (lev[k] * lev[k] + lam2[k])
         ok0 = (abs(om0) <= km[k] * abs(v0)) and ((v0 >= 0) or rev[k])
@@ -1018,7 +1020,7 @@ def _nearest_twist(u, c, s, lev, lam2, km, rev, gear, has_gear, push, has_push, 
                 cand_v[k, col] = v
                 cand_k[k, col] = kk if v != 0 else 0.0
                 col += 1
-        for m in range(6):
+        for m in range(6):  # each candidate's cost, inf where it is not allowed
             ok = ok0 if m == 0 else (rev[k] if m == 2 or m == 4 else True)
             if ok:
                 v = cand_v[k, m]
@@ -1027,7 +1029,7 @@ def _nearest_twist(u, c, s, lev, lam2, km, rev, gear, has_gear, push, has_push, 
                 j[k, m] = e1 * e1 + e2 * e2 + lam2[k] * (e3 * e3)
             else:
                 j[k, m] = np.inf
-        if has_gear:
+        if has_gear:  # the hysteresis: the kept gear's best, against the best
             for m in range(6):
                 v = cand_v[k, m]
                 sg = 1.0 if v > 0 else (-1.0 if v < 0 else (0.0 if v == 0 else v))
@@ -1069,13 +1071,15 @@ def nearest_twist(u, heading_rad, wheelbase_m, max_curvature_1pm, heading_weight
     cosines and sines are numpy's; tests/test_vehicle.py checks the two bit for bit)."""
     u = _f64(u).reshape(-1, 3)
     n = u.shape[0]
-    heading = _f64(np.broadcast_to(heading_rad, (n,)))
-    lev = _f64(0.5 * np.broadcast_to(np.asarray(wheelbase_m, dtype=float), (n,)))
-    lam2 = _f64(np.broadcast_to(np.asarray(heading_weight_m, dtype=float), (n,)) ** 2)
-    km = _f64(np.broadcast_to(max_curvature_1pm, (n,)))
-    rev = np.ascontiguousarray(np.broadcast_to(reverse, (n,)), dtype=np.bool_)
+
+    def each(a, dtype=np.float64):  # (n,), a fresh writable array (one compiled version)
+        return np.array(np.broadcast_to(np.asarray(a, dtype=dtype), (n,)), dtype=dtype)
+
+    heading, km = each(heading_rad), each(max_curvature_1pm)
+    lev, lam2 = 0.5 * each(wheelbase_m), each(heading_weight_m) ** 2
+    rev = each(reverse, np.bool_)
     has_gear, has_push = keep_gear is not None, push is not None and keep_gear is not None
-    gear = _f64(np.broadcast_to(keep_gear, (n,))) if has_gear else np.zeros(n)
+    gear = each(keep_gear) if has_gear else np.zeros(n)
     push = _f64(push).reshape(-1, 3) if has_push else np.zeros((n, 3))
     return _nearest_twist(
         u, np.cos(heading), np.sin(heading), lev, lam2, km, rev, gear, has_gear, push,
