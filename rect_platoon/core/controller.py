@@ -376,7 +376,7 @@ class FormationController:
             dtheta = kernels.repulsion_slope(
                 od.dist, p.k_obstacle, p.a_obstacle, p.b_obstacle, p.smooth_order, self._numba
             )  # [32]
-            np.add.at(grad, ai, dtheta[:, None] * od.grad_i)
+            kernels.scatter_add_slopes(grad, ai, dtheta, od.grad_i)
             scatter_min(clearance, ai, od.dist)
             scatter_min(obstacle_gap, ai, od.dist)
             vel = obstacles.rect_velocity if kind == RECT else obstacles.circle_velocity

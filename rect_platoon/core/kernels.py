@@ -313,6 +313,25 @@ def scatter_min(out, index, values) -> None:
     _scatter_min(out, index, np.ascontiguousarray(values))
 
 
+def _scatter_add_slopes(out, index, slope, grad):
+    for k in range(index.shape[0]):
+        a = index[k]
+        for c in range(out.shape[1]):
+            out[a, c] += slope[k] * grad[k, c]
+
+
+def scatter_add_slopes(out, index, slope, grad) -> None:
+    """np.add.at(out, index, slope[:, None] * grad), in place (out (n, m), grad (k, m)):
+    compiled, adding row after row in the order of ``index`` as np.add.at does (the same sums
+    bit for bit; np.add.at costs about 10 us a call on a few rows)."""
+    if not HAVE_NUMBA or out.dtype != np.float64 or not out.flags.c_contiguous:
+        np.add.at(out, index, np.asarray(slope)[:, None] * grad)
+        return
+    _scatter_add_slopes(
+        out, np.asarray(index, dtype=np.int64), _f64(slope), _f64(grad).reshape(len(slope), -1)
+    )
+
+
 def _pairs_in_range(x, y, i, j, reach, comm):
     n = i.shape[0]
     out_i, out_j = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
@@ -1115,6 +1134,7 @@ if HAVE_NUMBA:
     _gap_bounds = _jit(_gap_bounds)
     _cross_least = _jit(_cross_least)
     _scatter_min = _jit(_scatter_min)
+    _scatter_add_slopes = _jit(_scatter_add_slopes)
     _accumulate = _jit(_accumulate)
     _point_rect2 = _jit(_point_rect2)
     _half_extent = _jit(_half_extent)
