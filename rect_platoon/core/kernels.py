@@ -1091,7 +1091,12 @@ def nearest_twist(u, heading_rad, wheelbase_m, max_curvature_1pm, heading_weight
     u = _f64(u).reshape(-1, 3)
     n = u.shape[0]
 
-    def each(a, dtype=np.float64):  # (n,), a fresh writable array (one compiled version)
+    def each(a, dtype=np.float64):  # (n,) contiguous and writable (one compiled version)
+        if (
+            isinstance(a, np.ndarray) and a.shape == (n,) and a.dtype == dtype
+            and a.flags.c_contiguous and a.flags.writeable
+        ):  # fmt: skip
+            return a
         return np.array(np.broadcast_to(np.asarray(a, dtype=dtype), (n,)), dtype=dtype)
 
     heading, km = each(heading_rad), each(max_curvature_1pm)
