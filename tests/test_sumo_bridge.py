@@ -94,6 +94,41 @@ def test_pose_round_trip_through_sumo(api):
 
 
 @pytest.mark.parametrize("api", ["libsumo", "traci"])
+def test_write_poses_puts_vehicles_on_the_lanes_sumos_default_search_does(api):
+    # write_poses searches MATCH_THRESHOLD_M (10 m) round the front, not SUMO's 100 m: the
+    # same lane, or off-road, as the default gives, on the lane and off it (with keepRoute=2
+    # SUMO takes a vehicle off the road once its front is more than half the lane's width
+    # plus half its own off the lane's line, whatever the search radius)
+    from rect_platoon.sumo_bridge.conventions import MATCH_THRESHOLD_M
+
+    conn = importlib.import_module(api)
+    _start(conn, "threshold" if api == "traci" else None)
+    try:
+        off = np.array([0.0, 1.5, 2.4, 2.6, 5.0, 15.0, 60.0])  # the lane: y = -301.6, east
+        assert MATCH_THRESHOLD_M < off.max()
+        ids = [f"b{k}" for k in range(2 * len(off))]
+        for k, vid in enumerate(ids):
+            conn.vehicle.add(vid, "r", typeID="agent", departPos=str(60 + 4 * k))
+        conn.simulationStep()
+        length, width = read_sizes(conn, ids)
+        edge = (conn.lane.getWidth("WE_0") + width[0]) / 2  # 2.1 m
+        x = np.arange(len(off)) * 20.0 - 200.0
+        q = np.column_stack([x, -301.6 + off, np.zeros(len(off))])
+        ours, theirs = ids[: len(off)], ids[len(off) :]
+        for _ in range(2):
+            write_poses(conn, ours, q, length[: len(off)])
+            for vid, (fx, fy) in zip(theirs, q[:, :2] + [[1.5 + 4.0, 0.0]] * len(off)):
+                conn.vehicle.moveToXY(vid, "", -1, float(fx), float(fy), 90.0, 2)  # 100 m
+            conn.simulationStep()
+        lanes = [conn.vehicle.getLaneID(v) for v in ours]
+        assert lanes == [conn.vehicle.getLaneID(v) for v in theirs]
+        assert lanes == ["WE_0" if o < edge else "" for o in off]
+        assert np.allclose(read_poses(conn, ours)[:, :2], q[:, :2], atol=1e-6)  # exactly there
+    finally:
+        close(conn)
+
+
+@pytest.mark.parametrize("api", ["libsumo", "traci"])
 def test_write_poses_moves_the_rest_when_one_has_gone(api):
     # write_poses moves every vehicle in one pass; when one SUMO no longer has raises, it
     # goes one at a time: the gone one is returned, every other one is placed all the same

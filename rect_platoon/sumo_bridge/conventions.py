@@ -16,15 +16,18 @@ import numpy as np
 from .api import direct
 
 INVALID_M = -1073741824.0  # SUMO's INVALID_DOUBLE_VALUE, read for a vehicle not in the network
-# moveToXY's matchThreshold: how far from the given front SUMO looks for the lane to put the
-# vehicle on (with keepRoute=2 it is placed at the front exactly either way; a front farther
-# than this from every lane its class may use is off-road for SUMO). SUMO's default is 100 m,
+# moveToXY's matchThreshold: how far round the given front SUMO looks for the lane to put the
+# vehicle on. With keepRoute=2 the vehicle is placed at the front exactly either way, on the
+# lane SUMO scores best, or off-road once the front is more than half the lane's width plus
+# half its own off the lane's line (measured: a 1.8 m car on a 3.2 m lane is on it up to
+# 2.45 m off, off-road from 2.5 m, at 10 m and 100 m; tests/test_sumo_bridge.py). So a lane
+# farther than 10 m could never take it, and SUMO's distance score, capped at a lane width
+# (3.2 m), is the same unless no lane within 10 m is that far off. SUMO's default is 100 m,
 # and the search scores every lane of every edge within it: four cars in fokr_bs_demo's town
 # centre (benchmarks/plugin_step.py's 1200 steps) cost 394-595 us a step to write at 100 m,
-# 127-164 at 10 m (SUMO 1.28). 10 m keeps every lane a car's front can be on, and SUMO's lane
-# scoring as it was (it scales distances by at most a lane width, 3.2 m): the same poses,
-# lanes and speeds of every vehicle over 2000 steps of fokr_bs_demo, and the same
-# trajectories in every SUMO scenario of scenarios/ and benchmarks/traffic.py.
+# 127-164 at 10 m (SUMO 1.28), with the same poses, lanes and speeds of every vehicle over
+# 2000 steps and the same trajectories in every SUMO scenario of scenarios/ and
+# benchmarks/traffic.py.
 MATCH_THRESHOLD_M = 10.0
 
 
@@ -79,8 +82,8 @@ def write_poses(conn, vehicle_ids, q, lengths, errors=None) -> list[str]:
     """Place each vehicle's rectangle at q (n, 3) with moveToXY, exactly (keepRoute=2).
 
     The angle is always passed explicitly: left to SUMO it takes the nearest lane's angle.
-    SUMO maps the front onto a lane within :data:`MATCH_THRESHOLD_M` of it (none: the
-    vehicle is off-road for SUMO). The move shows after the next simulationStep. ``errors``:
+    SUMO looks for the lane to put it on within :data:`MATCH_THRESHOLD_M` of the front. The
+    move shows after the next simulationStep. ``errors``:
     exception classes to catch per vehicle (one SUMO no longer has); the IDs that raised them
     are returned.
     """
