@@ -23,9 +23,17 @@ except ImportError:  # pragma: no cover - numba is a dependency; this keeps the 
     HAVE_NUMBA = False
 
 
+def _contiguous(a, dtype=np.float64):
+    """``a`` as a C-contiguous, writable array of ``dtype``: one compiled version of a kernel
+    per argument (numba types a read-only array, a broadcast view say, as another layout,
+    and would compile or load a second version mid-run)."""
+    a = np.ascontiguousarray(a, dtype=dtype)
+    return a if a.flags.writeable else a.copy()
+
+
 def _f64(a):
-    """``a`` as a C-contiguous float64 array (one compiled version of a kernel per layout)."""
-    return np.ascontiguousarray(a, dtype=np.float64)
+    """``a`` as a C-contiguous, writable float64 array (:func:`_contiguous`)."""
+    return _contiguous(a)
 
 
 def _point_rect2(px, py, x, y, c, s, hb, ha):
@@ -991,7 +999,7 @@ def first_blocked(px, py, rects, circles, ref, half_width, mask=None):
     slot's reference pose ``ref`` (n, 3), or ``mask`` (obstacles, n) says it may not block
     it); numpy's operations, in one compiled loop that stops at the first blocked point."""
     use_mask = mask is not None
-    mask = np.ones((0, 0), np.bool_) if mask is None else np.ascontiguousarray(mask, np.bool_)
+    mask = np.ones((0, 0), np.bool_) if mask is None else _contiguous(mask, np.bool_)
     return _first_blocked(
         _f64(px), _f64(py), _f64(rects).reshape(-1, 5), _f64(circles).reshape(-1, 3),
         _f64(ref), float(half_width), mask, use_mask,
@@ -1091,13 +1099,8 @@ def nearest_twist(u, heading_rad, wheelbase_m, max_curvature_1pm, heading_weight
     u = _f64(u).reshape(-1, 3)
     n = u.shape[0]
 
-    def each(a, dtype=np.float64):  # (n,) contiguous and writable (one compiled version)
-        if (
-            isinstance(a, np.ndarray) and a.shape == (n,) and a.dtype == dtype
-            and a.flags.c_contiguous and a.flags.writeable
-        ):  # fmt: skip
-            return a
-        return np.array(np.broadcast_to(np.asarray(a, dtype=dtype), (n,)), dtype=dtype)
+    def each(a, dtype=np.float64):  # one per car
+        return _contiguous(a if np.shape(a) == (n,) else np.broadcast_to(a, (n,)), dtype)
 
     heading, km = each(heading_rad), each(max_curvature_1pm)
     lev, lam2 = 0.5 * each(wheelbase_m), each(heading_weight_m) ** 2
