@@ -7,6 +7,7 @@ pair gives the same commands, to 1e-9, step after step, on random layouts.
 
 from __future__ import annotations
 
+import copy
 import itertools
 
 import numpy as np
@@ -481,23 +482,10 @@ def test_a_clusters_pair_list_is_refiltered_once_an_agent_has_moved_half_its_ski
         np.testing.assert_array_equal(g, w)
 
 
-def _without_pruning(monkeypatch):
-    """The controller computing every pair's exact gap, in the command and in every
-    cluster's sub-step (kernels.gap_bounds and kernels.drift_pairs leaving nothing out)."""
-    monkeypatch.setattr(
-        kernels, "gap_bounds", lambda xy, i, *a: (np.ones(len(i), bool), np.full(len(i), -np.inf))
-    )
-    monkeypatch.setattr(kernels, "drift_pairs", lambda xy, i, *a: np.ones(len(i), bool))
-
-
-@pytest.mark.parametrize("speed, turn", [(2.0, 1.0), (10.0, np.inf)])
-def test_pruned_pairs_give_the_same_runs_bit_for_bit(monkeypatch, speed, turn):
-    # whole steps of dense crowds (a crossing of 3 x 1 m blocks 0.3 m apart, and random
-    # heaps of mixed sizes), with the command's and the clusters' pruning and without:
-    # the same poses, sub-steps and commands, bit for bit. This covers the lazily exact
-    # gaps of the clusters' edges and budgets, and the clusters' own pair lists across
-    # their refilters (at 10 m/s an agent moves more than DRIFT_SKIN_M / 2 within a macro
-    # step)
+def _dense_crowds():
+    """Dense crowds: six random heaps of 6-30 agents of mixed sizes (none touching) with goals
+    up to 15 m away, and a crossing of two blocks of twelve 3 x 1 m agents 0.3 m apart;
+    (q0, goals, lengths, widths) each."""
     rng = np.random.default_rng(5)
     cases = []
     for _ in range(6):
@@ -523,29 +511,133 @@ def test_pruned_pairs_give_the_same_runs_bit_for_bit(monkeypatch, speed, turn):
     far[:, 0] += 20 * np.cos(cross[:, 2])
     far[:, 1] += 20 * np.sin(cross[:, 2])
     cases.append((cross, far, np.full(24, 3.0), np.full(24, 1.0)))
+    return cases
 
-    def run(q0, goal, length, width):
-        agents = Agents(length, width, comm_range_m=8.0, sensing_range_m=8.0,
-                        max_speed_mps=speed, max_turn_rate_radps=turn)  # fmt: skip
-        formation = Formation("points", len(q0), points=tuple(map(tuple, goal)))
-        ctl = FormationController(ControlParams(), agents, formation)
-        q, out = q0.copy(), []
-        for k in range(25):
-            q, cmd, subs = ctl.step(0.1 * k, q, 0.1, Obstacles())
-            out.append((q.copy(), subs, cmd.repulse, cmd.clearance_m, cmd.agent_gap_m, cmd.rho))
-        return out
 
-    pruned = [run(*c) for c in cases]
+def _crowd_run(case, speed, turn, steps=25, on_substep=None):
+    """``steps`` steps of 0.1 s of a :func:`_dense_crowds` case without obstacles: each step's
+    poses, sub-steps and command (repulse, clearance, agent gaps, rho)."""
+    q0, goal, length, width = case
+    agents = Agents(length, width, comm_range_m=8.0, sensing_range_m=8.0,
+                    max_speed_mps=speed, max_turn_rate_radps=turn)  # fmt: skip
+    formation = Formation("points", len(q0), points=tuple(map(tuple, goal)))
+    ctl = FormationController(ControlParams(), agents, formation)
+    ctl.on_substep = on_substep
+    q, out = q0.copy(), []
+    for k in range(steps):
+        q, cmd, subs = ctl.step(0.1 * k, q, 0.1, Obstacles())
+        out.append((q.copy(), subs, cmd.repulse, cmd.clearance_m, cmd.agent_gap_m, cmd.rho))
+    return out
+
+
+def _without_pruning(monkeypatch):
+    """The controller computing every pair's exact gap, in the command and in every
+    cluster's sub-step (kernels.gap_bounds and kernels.drift_pairs leaving nothing out)."""
+    monkeypatch.setattr(
+        kernels, "gap_bounds", lambda xy, i, *a: (np.ones(len(i), bool), np.full(len(i), -np.inf))
+    )
+    monkeypatch.setattr(kernels, "drift_pairs", lambda xy, i, *a: np.ones(len(i), bool))
+
+
+@pytest.mark.parametrize("speed, turn", [(2.0, 1.0), (10.0, np.inf)])
+def test_pruned_pairs_give_the_same_runs_bit_for_bit(monkeypatch, speed, turn):
+    # whole steps of dense crowds (a crossing of 3 x 1 m blocks 0.3 m apart, and random
+    # heaps of mixed sizes), with the command's and the clusters' pruning and without:
+    # the same poses, sub-steps and commands, bit for bit. This covers the lazily exact
+    # gaps of the clusters' edges and budgets, and the clusters' own pair lists across
+    # their refilters (at 10 m/s an agent moves more than DRIFT_SKIN_M / 2 within a macro
+    # step)
+    cases = _dense_crowds()
+    pruned = [_crowd_run(c, speed, turn) for c in cases]
     _without_pruning(monkeypatch)
-    full = [run(*c) for c in cases]
+    full = [_crowd_run(c, speed, turn) for c in cases]
+    substeps = _assert_same_runs(pruned, full)
+    assert substeps > 25 * len(cases) * 4  # the crowds did sub-step
+
+
+def _assert_same_runs(runs, others) -> int:
+    """Runs of :func:`_crowd_run` the same bit for bit; returns their sub-steps."""
     substeps = 0
-    for a, b in zip(pruned, full):
-        for sa, sb in zip(a, b):
+    for a, b in zip(runs, others, strict=True):
+        for sa, sb in zip(a, b, strict=True):
             assert sa[1] == sb[1]
             substeps += sa[1]
             for x, y in zip(sa[:1] + sa[2:], sb[:1] + sb[2:]):
                 np.testing.assert_array_equal(x, y)
-    assert substeps > 25 * len(cases) * 4  # the crowds did sub-step
+    return substeps
+
+
+@pytest.mark.parametrize("speed, turn", [(2.0, 1.0), (10.0, np.inf)])
+def test_the_compiled_cluster_rounds_are_the_python_loop(monkeypatch, speed, turn):
+    # the clusters' sub-steps as one compiled loop (kernels.cluster_rounds) and as the loop
+    # of _local_command, _guard and _move: the same poses, sub-steps and commands, bit for
+    # bit, and the same sub-steps seen by on_substep (each round's clocks, poses, movers;
+    # the kernel then goes one round at a time). At 10 m/s the pair lists go stale within a
+    # macro step: the kernel hands back for a refresh
+    cases = _dense_crowds()
+    statuses = []
+    compiled_rounds = kernels.cluster_rounds
+
+    def counted(*args):
+        done, status = compiled_rounds(*args)
+        statuses.append(status)
+        return done, status
+
+    def traced(case):
+        seen = []
+        watch = lambda t, q, rows: seen.append((t.copy(), q.copy(), rows.copy()))  # noqa: E731
+        return _crowd_run(case, speed, turn, on_substep=watch), seen
+
+    monkeypatch.setattr(kernels, "cluster_rounds", counted)
+    compiled = [_crowd_run(c, speed, turn) for c in cases]
+    compiled_seen = [traced(c) for c in cases]
+    assert kernels.ROUNDS_DONE in statuses and kernels.ROUNDS_MORE in statuses
+    if speed > 5:
+        assert kernels.ROUNDS_REFRESH in statuses
+    monkeypatch.setattr(FormationController, "_compiled_rounds", lambda *a: False)
+    statuses.clear()
+    loop = [_crowd_run(c, speed, turn) for c in cases]
+    loop_seen = [traced(c) for c in cases]
+    assert not statuses
+    assert _assert_same_runs(compiled, loop) > 25 * len(cases) * 4
+    _assert_same_runs([r for r, _ in compiled_seen], loop)
+    for (_, a), (_, b) in zip(compiled_seen, loop_seen, strict=True):
+        assert len(a) == len(b)
+        for sa, sb in zip(a, b):
+            for x, y in zip(sa, sb):
+                np.testing.assert_array_equal(x, y)
+    assert sum(len(a) for _, a in compiled_seen) > 25 * len(cases) * 4
+
+
+def test_the_compiled_cluster_rounds_hand_back_when_a_pair_list_is_stale(monkeypatch):
+    # the kernel's own test of agent_pairs' rules: once an agent is farther than the
+    # Verlet list's or the cluster list's half skin from where that list was made, it does
+    # nothing and asks for a refresh; just within both, it sub-steps
+    captured = []
+    compiled_rounds = kernels.cluster_rounds
+
+    def capture(*args):
+        captured.append(copy.deepcopy(args))
+        return compiled_rounds(*args)
+
+    monkeypatch.setattr(kernels, "cluster_rounds", capture)
+    _crowd_run(_dense_crowds()[-1], 2.0, 1.0, steps=2)
+    args = list(captured[0])
+    q, tau, used = args[0].copy(), args[4].copy(), args[5].copy()
+    for at, radius in ((9, 10), (13, 14)):  # (positions, half skin) of each list
+        for off, stale in ((1.01, True), (0.99, False)):
+            trial = copy.deepcopy(args)
+            trial[at] = trial[0][:, :2].copy()
+            trial[at][3, 1] += off * trial[radius]
+            trial[9 if at == 13 else 13] = trial[0][:, :2].copy()
+            done, status = compiled_rounds(*trial)
+            if stale:
+                assert (done, status) == (0, kernels.ROUNDS_REFRESH)
+                for got, want in ((trial[0], q), (trial[4], tau), (trial[5], used)):
+                    np.testing.assert_array_equal(got, want)
+            else:
+                assert done >= 1  # (it may go stale later on)
+                assert not np.array_equal(trial[0], q)
 
 
 @pytest.mark.parametrize("order", [1, 2, 3])

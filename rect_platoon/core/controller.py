@@ -150,15 +150,40 @@ class FormationController:
         """
         ag = self.agents
         xy = q[:, :2]
-        reach = float(ag.comm_range_m.max())
-        v = self._verlet
-        if v is None or kernels.moved_farther(xy, v[0], VERLET_SKIN_M / 2, self._numba):
-            i, j, _ = neighbour_pairs(xy, reach + VERLET_SKIN_M)
-            v = self._verlet = (xy.copy(), i, j)
         if local is None:
+            v = self._pair_lists(q)
             return pairs_in_range(xy, v[1], v[2], ag.comm_range_m, self._numba)
         cluster, rows, label, horizon = local
-        slope = float(np.sqrt(self.params.b_agent))
+        kept = self._cluster_list(q, cluster, label, horizon)
+        return kernels.local_pairs(
+            xy, kept[3], kept[4], rows, label, ag.comm_range_m, ag.half_diagonal_m,
+            ag.inscribed_m, self._slope_m, horizon, self._numba,
+        )  # fmt: skip
+
+    @property
+    def _slope_m(self) -> float:
+        """Where the collision potential's slope vanishes: sqrt(b_agent) [29]."""
+        return float(np.sqrt(self.params.b_agent))
+
+    def _pair_lists(self, q):
+        """The Verlet list of :meth:`agent_pairs` at q: (positions at its search, i, j),
+        searched again once some agent has moved half its skin."""
+        xy = q[:, :2]
+        v = self._verlet
+        if v is None or kernels.moved_farther(xy, v[0], VERLET_SKIN_M / 2, self._numba):
+            reach = float(self.agents.comm_range_m.max())
+            i, j, _ = neighbour_pairs(xy, reach + VERLET_SKIN_M)
+            v = self._verlet = (xy.copy(), i, j)
+        return v
+
+    def _cluster_list(self, q, cluster, label, horizon):
+        """The pairs a cluster's sub-steps may need at q (:meth:`agent_pairs`' ``local``):
+        (Verlet list, cluster mask, positions then, i, j) of the list's pairs with a
+        ``cluster`` member that kernels.drift_pairs keeps; filtered again once the list or
+        the mask (the same object) changes, or some agent has moved half DRIFT_SKIN_M."""
+        ag = self.agents
+        xy = q[:, :2]
+        v = self._pair_lists(q)
         kept = self._verlet_cluster
         if (
             kept is None
@@ -169,14 +194,11 @@ class FormationController:
             mine = cluster[v[1]] | cluster[v[2]]
             i, j = v[1][mine], v[2][mine]
             near = kernels.drift_pairs(
-                xy, i, j, label, ag.comm_range_m, ag.half_diagonal_m, ag.inscribed_m, slope,
-                horizon, DRIFT_SKIN_M + 2 * kernels.BOUND_SLACK_M, self._numba,
+                xy, i, j, label, ag.comm_range_m, ag.half_diagonal_m, ag.inscribed_m,
+                self._slope_m, horizon, DRIFT_SKIN_M + 2 * kernels.BOUND_SLACK_M, self._numba,
             )  # fmt: skip
             kept = self._verlet_cluster = (v, cluster, xy.copy(), i[near], j[near])
-        return kernels.local_pairs(
-            xy, kept[3], kept[4], rows, label, ag.comm_range_m, ag.half_diagonal_m,
-            ag.inscribed_m, slope, horizon, self._numba,
-        )  # fmt: skip
+        return kept
 
     def with_agents(self, agents: Agents, formation, old_of_new) -> "FormationController":
         """The controller for a changed set of agents (a co-simulation's vehicles come and go).
@@ -460,6 +482,9 @@ class FormationController:
         budget holds its own share. Dropping the budget breaks it: a member then keeps no
         account of the agents outside its cluster while it sub-steps towards them
         (tests/test_controller.py::test_local_substeps_keep_cross_cluster_gaps).
+
+        Without cars and obstacles in them, the clusters' sub-steps after the first are one
+        compiled loop (:meth:`_cluster_rounds`), the same operations.
         """
         p, ag = self.params, self.agents
         n, f = ag.n, p.guard_fraction
@@ -510,8 +535,53 @@ class FormationController:
             rows = cluster & (H - tau > 1e-12)
             if not rows.any():
                 return q, rounds
+            if self._compiled_rounds(cluster, obstacles):
+                args = (t, q, cluster, label, tau, used, budget, H, cmd, d_ref / H)
+                return q, rounds + self._cluster_rounds(*args)
             cmd = self._local_command(q, rows, label, cmd, tau, H, d_ref / H, obstacles, cluster)
             speed, twist, bound, wants = self._guard(q, cmd, rows, obstacles)
+
+    def _compiled_rounds(self, cluster, obstacles: Obstacles) -> bool:
+        """Whether the clusters' sub-steps can run as one compiled loop (kernels.cluster_rounds):
+        numba, no car among them, no obstacle (their terms stay in :meth:`_local_command`)."""
+        return (
+            self._numba
+            and kernels.HAVE_NUMBA
+            and not (self._car & cluster).any()
+            and not self.avoidance.on_lane.any()
+            and not (len(obstacles.rects) or len(obstacles.circles))
+        )
+
+    def _cluster_rounds(self, t, q, cluster, label, tau, used, budget, H, macro: Command,
+                        ref_rate) -> int:  # fmt: skip
+        """The loop of :meth:`_advance` from its second round on, compiled
+        (kernels.cluster_rounds: :meth:`_local_command`, :meth:`_guard` and :meth:`_move`,
+        the same operations): q, tau and used change in place; returns the rounds done. The
+        pair lists are refreshed here when the kernel finds them stale, and ``on_substep``
+        is called after every round (the kernel then does one at a time)."""
+        p, ag = self.params, self.agents
+        r = ag.half_diagonal_m
+        clear0 = np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
+        limit = p.push_corner_speed_mps / r
+        rows = np.zeros(ag.n, dtype=bool)
+        most = 1 if self.on_substep is not None else 1 << 30
+        rounds = 0
+        while True:
+            kept = self._cluster_list(q, cluster, label, clear0)
+            done, status = kernels.cluster_rounds(
+                q, rows, cluster, label, tau, used, budget, H, most, self._verlet[0],
+                VERLET_SKIN_M / 2, kept[3], kept[4], kept[2], DRIFT_SKIN_M / 2, ag.length_m,
+                ag.width_m, ag.comm_range_m, r, ag.inscribed_m, self._slope_m, clear0,
+                p.k_agent, p.a_agent, p.b_agent, p.smooth_order, macro.q_ref, macro.q_ref_dot,
+                macro.tracking, ref_rate, macro.rho, p.c1, p.c2, limit, self._gain,
+                ag.max_speed_mps, ag.max_turn_rate_radps, p.guard_fraction, GUARD_FLOOR_M,
+                p.min_substep_s,
+            )  # fmt: skip
+            rounds += done
+            if done and self.on_substep is not None:
+                self.on_substep(t + tau, q, rows.copy())
+            if status == kernels.ROUNDS_DONE:
+                return rounds
 
     def _exact_gaps(self, q, i, j, dist, exact, which):
         """The exact gaps of the pairs ``which`` (a mask) at q, into dist and exact (in place):
@@ -942,6 +1012,8 @@ def warm_up(params: ControlParams) -> None:
     )
     first = ctl.command(0.0, q, near)
     ctl.step(0.0, q, 0.1, near, first=first)
+    # and without obstacles, where the clusters' sub-steps are one compiled loop
+    ctl.step(0.0, q, 0.1, Obstacles())
     # Algorithm 1's one-shape kernels (engagements are rare in a first step)
     kernels.point_rect_dist1(1.0, 1.0, 0.0, 0.0, 0.1, 3.0, 1.0)
     kernels.segment_rect_dist1(-5.0, 0.0, 5.0, 0.0, 0.0, 0.0, 0.1, 3.0, 1.0)

@@ -816,6 +816,129 @@ def guarded_move(err, gain, tracking, ref_rate, rho, h, repulse, max_speed, max_
     return dq, s
 
 
+# statuses of cluster_rounds
+ROUNDS_DONE = 0  # no member has time left in the macro step
+ROUNDS_MORE = 1  # max_rounds done, time left
+ROUNDS_REFRESH = 2  # a pair list is stale: refresh it (agent_pairs' rules), then call again
+
+
+def _cluster_rounds(q, rows, cluster, label, tau, used, budget, H, max_rounds, vx, vy,
+                    verlet_r, ki, kj, kx, ky, drift_r, length, width, comm, r, half_w, slope_m,
+                    clear0, k_rep, a_rep, b_rep, p, coef, norm, q_ref0, q_ref_dot0, tracking,
+                    ref_rate, rho, c1, c2, limit, gain, max_speed, max_turn, f, floor,
+                    min_substep):  # fmt: skip
+    n = q.shape[0]
+    inf_n = np.full(n, np.inf)
+    done = 0
+    while done < max_rounds:
+        left = False
+        for a in range(n):  # the members with time left: this round's rows
+            rows[a] = cluster[a] and H - tau[a] > 1e-12
+            left = left or rows[a]
+        if not left:
+            return done, ROUNDS_DONE
+        x, y, phi = q[:, 0].copy(), q[:, 1].copy(), q[:, 2].copy()
+        if _moved_farther(x, y, vx, vy, verlet_r) or _moved_farther(x, y, kx, ky, drift_r):
+            return done, ROUNDS_REFRESH
+        # _local_command: the own cluster's pairs, the potentials, the clearance, the law
+        i, j, sij, sji = _local_pairs(x, y, ki, kj, rows, label, comm, r, half_w, slope_m,
+                                      clear0)  # fmt: skip
+        m = i.shape[0]
+        grad = np.zeros((n, 3))
+        dist = np.empty(m)
+        every, unused = np.ones(m, dtype=np.bool_), inf_n.copy()  # what each sees: not used
+        _pair_terms(x, y, phi, length, width, i, j, sij, sji, every, dist, k_rep, a_rep, b_rep,
+                    p, coef, norm, grad, unused, unused.copy())  # fmt: skip
+        clearance = clear0.copy()
+        for e in range(m):
+            if label[i[e]] == label[j[e]]:
+                if dist[e] < clearance[i[e]]:
+                    clearance[i[e]] = dist[e]
+        for e in range(m):
+            if label[i[e]] == label[j[e]]:
+                if dist[e] < clearance[j[e]]:
+                    clearance[j[e]] = dist[e]
+        q_ref, q_ref_dot = q_ref0.copy(), q_ref_dot0.copy()
+        for a in range(n):
+            if tracking[a]:
+                for c in range(3):
+                    q_ref[a, c] += tau[a] * ref_rate[a, c]
+                    q_ref_dot[a, c] = ref_rate[a, c]
+        repulse, u = _law_terms(grad, q, q_ref, q_ref_dot, rho, c1, c2, limit, gain)
+        # _guard (holonomic) and the cluster's sub-step: the least its members ask for
+        speed, bound, wants = _holonomic_wants(u, rows, max_speed, max_turn, r, clearance, f,
+                                               floor, inf_n)  # fmt: skip
+        least = inf_n.copy()
+        for a in range(n):
+            if rows[a]:
+                w = _np_max(wants[a], min_substep)
+                if w < least[label[a]]:
+                    least[label[a]] = w
+        h, cap = np.empty(n), np.empty(n)
+        err = np.empty((n, 3))
+        decay = np.empty((n, 3))
+        for a in range(n):
+            h[a] = _np_min(least[label[a]], H - tau[a])
+            if rows[a] and not cluster[a]:
+                h[a] = H  # one piece
+            cap[a] = _np_min(bound[a], budget[a] - used[a])
+            for c in range(3):
+                err[a, c] = q[a, c] - q_ref[a, c]
+            w = np.mod(err[a, 2] + math.pi, 2 * math.pi) - math.pi  # potentials.wrap_angle
+            err[a, 2] = math.pi if w == -math.pi else w
+        # _move (kernels.guarded_move: h zero outside rows)
+        h_move = np.where(rows, h, 0.0)
+        for a in range(n):
+            for c in range(3):
+                decay[a, c] = math.exp(-gain[c] * h_move[a])
+        dq, s = _guarded_move(err, decay, tracking, ref_rate, rho, h_move, repulse, max_speed,
+                              max_turn, cap, r, rows)  # fmt: skip
+        for a in range(n):
+            for c in range(3):
+                q[a, c] += dq[a, c]
+            used[a] += s[a]
+            if rows[a]:
+                tau[a] = tau[a] + h[a]
+        done += 1
+    return done, ROUNDS_MORE
+
+
+def cluster_rounds(q, rows, cluster, label, tau, used, budget, H, max_rounds, verlet_xy,
+                   verlet_r, kept_i, kept_j, kept_xy, drift_r, length, width, comm, r, half_w,
+                   slope_m, clear0, k, a, b, p, q_ref, q_ref_dot, tracking, ref_rate, rho, c1,
+                   c2, limit, gain, max_speed, max_turn, f, floor, min_substep):  # fmt: skip
+    """The sub-steps of holonomic clusters without obstacles after the macro step's first
+    (FormationController._advance's loop, rounds 2 on), in one compiled loop: each round
+    :meth:`~FormationController._local_command` (the own cluster's pairs of the kept list,
+    kernels.local_pairs; the collision potential [29], pair_terms; the clearance of the own
+    cluster; the law [49], law_terms), the guard (holonomic_wants), each cluster's sub-step
+    (the least its members ask for, at least ``min_substep``) and the move (guarded_move):
+    the same operations in the same order as the numpy calls of those methods.
+
+    q, tau, used (the budget spent) change in place; ``rows`` (n,) bool is overwritten with
+    each round's movers (after the call: the last round's). At most ``max_rounds``. Returns
+    (rounds done, status): ROUNDS_DONE (no member has time left), ROUNDS_MORE, or
+    ROUNDS_REFRESH (some agent moved farther than ``verlet_r`` from ``verlet_xy`` or
+    ``drift_r`` from ``kept_xy``: the pair lists must be refreshed before the next round, as
+    agent_pairs does; nothing of that round is done). Compiled only (numba)."""
+    for name, arr, dtype in (("q", q, np.float64), ("rows", rows, np.bool_),
+                             ("tau", tau, np.float64), ("used", used, np.float64)):  # fmt: skip
+        if arr.dtype != dtype or not (arr.flags.c_contiguous and arr.flags.writeable):
+            raise ValueError(f"cluster_rounds: {name} must be a writable C-contiguous {dtype}")
+    coef, norm = _step_coefficients(p)
+    return _cluster_rounds(
+        q, rows, _contiguous(cluster, np.bool_), _contiguous(label, np.int64), tau, used,
+        _f64(budget), float(H), int(max_rounds), _f64(verlet_xy[:, 0]), _f64(verlet_xy[:, 1]),
+        float(verlet_r), _contiguous(kept_i, np.int64), _contiguous(kept_j, np.int64),
+        _f64(kept_xy[:, 0]), _f64(kept_xy[:, 1]), float(drift_r), _f64(length), _f64(width),
+        _f64(comm), _f64(r), _f64(half_w), float(slope_m), _f64(clear0), float(k), float(a),
+        float(b), int(p), coef, norm, _f64(q_ref), _f64(q_ref_dot),
+        _contiguous(tracking, np.bool_), _f64(ref_rate), _f64(rho), float(c1), float(c2),
+        _f64(limit), _f64(gain), _f64(max_speed), _f64(max_turn), float(f), float(floor),
+        float(min_substep),
+    )  # fmt: skip
+
+
 def _components(n, i, j):
     """Union-find over the edges (i[k], j[k]) of n nodes: each node's root."""
     parent = np.arange(n)
@@ -1135,6 +1258,7 @@ if HAVE_NUMBA:
     _np_max = _jit(_np_max)
     _np_min = _jit(_np_min)
     _guarded_move = _jit(_guarded_move)
+    _cluster_rounds = _jit(_cluster_rounds)
     _law_terms = _jit(_law_terms)
     _holonomic_wants = _jit(_holonomic_wants)
     _repulsion_slope = _jit(_repulsion_slope)
