@@ -514,16 +514,23 @@ def _dense_crowds():
     return cases
 
 
-def _crowd_run(case, speed, turn, steps=25, on_substep=None):
-    """``steps`` steps of 0.1 s of a :func:`_dense_crowds` case without obstacles: each step's
-    poses, sub-steps and command (repulse, clearance, agent gaps, rho)."""
+def _crowd_controller(case, speed, turn, moving_mps=0.0):
+    """The controller of a :func:`_dense_crowds` case: 8 m ranges, the agents' speed and turn
+    limits, the goals moving at ``moving_mps`` (along y)."""
     q0, goal, length, width = case
     agents = Agents(length, width, comm_range_m=8.0, sensing_range_m=8.0,
                     max_speed_mps=speed, max_turn_rate_radps=turn)  # fmt: skip
-    formation = Formation("points", len(q0), points=tuple(map(tuple, goal)))
-    ctl = FormationController(ControlParams(), agents, formation)
+    formation = Formation("points", len(q0), points=tuple(map(tuple, goal)),
+                          speed_mps=moving_mps, heading_rad=np.pi / 2)  # fmt: skip
+    return FormationController(ControlParams(), agents, formation)
+
+
+def _crowd_run(case, speed, turn, steps=25, on_substep=None, moving_mps=0.0):
+    """``steps`` steps of 0.1 s of a :func:`_dense_crowds` case without obstacles: each step's
+    poses, sub-steps and command (repulse, clearance, agent gaps, rho)."""
+    ctl = _crowd_controller(case, speed, turn, moving_mps)
     ctl.on_substep = on_substep
-    q, out = q0.copy(), []
+    q, out = case[0].copy(), []
     for k in range(steps):
         q, cmd, subs = ctl.step(0.1 * k, q, 0.1, Obstacles())
         out.append((q.copy(), subs, cmd.repulse, cmd.clearance_m, cmd.agent_gap_m, cmd.rho))
@@ -567,13 +574,15 @@ def _assert_same_runs(runs, others) -> int:
     return substeps
 
 
-@pytest.mark.parametrize("speed, turn", [(2.0, 1.0), (10.0, np.inf)])
-def test_the_compiled_cluster_rounds_are_the_python_loop(monkeypatch, speed, turn):
+@pytest.mark.parametrize("speed, turn, moving", [(2.0, 1.0, 0.0), (10.0, np.inf, 0.0),
+                                                (2.0, 1.0, 1.5)])  # fmt: skip
+def test_the_compiled_cluster_rounds_are_the_python_loop(monkeypatch, speed, turn, moving):
     # the clusters' sub-steps as one compiled loop (kernels.cluster_rounds) and as the loop
     # of _local_command, _guard and _move: the same poses, sub-steps and commands, bit for
     # bit, and the same sub-steps seen by on_substep (each round's clocks, poses, movers;
     # the kernel then goes one round at a time). At 10 m/s the pair lists go stale within a
-    # macro step: the kernel hands back for a refresh
+    # macro step: the kernel hands back for a refresh; with moving goals, the sub-steps'
+    # references move on with the clocks
     cases = _dense_crowds()
     statuses = []
     compiled_rounds = kernels.cluster_rounds
@@ -586,17 +595,17 @@ def test_the_compiled_cluster_rounds_are_the_python_loop(monkeypatch, speed, tur
     def traced(case):
         seen = []
         watch = lambda t, q, rows: seen.append((t.copy(), q.copy(), rows.copy()))  # noqa: E731
-        return _crowd_run(case, speed, turn, on_substep=watch), seen
+        return _crowd_run(case, speed, turn, on_substep=watch, moving_mps=moving), seen
 
     monkeypatch.setattr(kernels, "cluster_rounds", counted)
-    compiled = [_crowd_run(c, speed, turn) for c in cases]
+    compiled = [_crowd_run(c, speed, turn, moving_mps=moving) for c in cases]
     compiled_seen = [traced(c) for c in cases]
     assert kernels.ROUNDS_DONE in statuses and kernels.ROUNDS_MORE in statuses
     if speed > 5:
         assert kernels.ROUNDS_REFRESH in statuses
     monkeypatch.setattr(FormationController, "_compiled_rounds", lambda *a: False)
     statuses.clear()
-    loop = [_crowd_run(c, speed, turn) for c in cases]
+    loop = [_crowd_run(c, speed, turn, moving_mps=moving) for c in cases]
     loop_seen = [traced(c) for c in cases]
     assert not statuses
     assert _assert_same_runs(compiled, loop) > 25 * len(cases) * 4
@@ -607,6 +616,36 @@ def test_the_compiled_cluster_rounds_are_the_python_loop(monkeypatch, speed, tur
             for x, y in zip(sa, sb):
                 np.testing.assert_array_equal(x, y)
     assert sum(len(a) for _, a in compiled_seen) > 25 * len(cases) * 4
+
+
+def test_a_clusters_sub_steps_track_the_formation_where_it_is_at_their_clocks(monkeypatch):
+    # in a cluster's sub-steps a tracking agent's reference is the formation's at the
+    # agent's clock (the macro step's start t plus tau), not t plus the clocks' sum (until
+    # stop 25 each sub-step moved the previous one's reference on by tau: it ran ahead)
+    monkeypatch.setattr(FormationController, "_compiled_rounds", lambda *a: False)
+    case = _dense_crowds()[-1]
+    ctl = _crowd_controller(case, 2.0, 1.0, moving_mps=1.5)
+    advance, local, start, checked = ctl._advance, ctl._local_command, [], []
+
+    def at_start(t, *args):
+        start.append(t)
+        return advance(t, *args)
+
+    def check(q, rows, label, macro, tau, H, *rest):
+        cmd = local(q, rows, label, macro, tau, H, *rest)
+        track = cmd.tracking
+        want = ctl.formation.reference(0.0)[0]  # the formation at each agent's clock:
+        want[:, 1] += ctl.formation.speed_mps * (start[-1] + tau)  # moving along y
+        np.testing.assert_allclose(cmd.q_ref[track], want[track], rtol=0, atol=1e-9)
+        checked.append(int(track.sum()))
+        return cmd
+
+    monkeypatch.setattr(ctl, "_advance", at_start)
+    monkeypatch.setattr(ctl, "_local_command", check)
+    q = case[0].copy()
+    for k in range(10):
+        q, _, _ = ctl.step(0.1 * k, q, 0.1, Obstacles())
+    assert len(checked) > 20 and sum(checked) > 100
 
 
 def test_the_compiled_cluster_rounds_hand_back_when_a_pair_list_is_stale(monkeypatch):

@@ -516,6 +516,7 @@ class FormationController:
                 self._exact_gaps(q_cmd, i, j, dist, exact, lazy)
             budget = cross_cluster_budget(horizon, i, j, dist, label, f)
             budget[~cluster] = np.inf
+        macro = cmd  # each sub-step's references are the macro step's, moved on (_local_command)
         tau = np.zeros(n)  # each agent's clock within the macro step
         used = np.zeros(n)  # how far its points have moved in it (the budget spent)
         rows = everyone
@@ -536,9 +537,9 @@ class FormationController:
             if not rows.any():
                 return q, rounds
             if self._compiled_rounds(cluster, obstacles):
-                args = (t, q, cluster, label, tau, used, budget, H, cmd, d_ref / H)
+                args = (t, q, cluster, label, tau, used, budget, H, macro, d_ref / H)
                 return q, rounds + self._cluster_rounds(*args)
-            cmd = self._local_command(q, rows, label, cmd, tau, H, d_ref / H, obstacles, cluster)
+            cmd = self._local_command(q, rows, label, macro, tau, H, d_ref / H, obstacles, cluster)
             speed, twist, bound, wants = self._guard(q, cmd, rows, obstacles)
 
     def _compiled_rounds(self, cluster, obstacles: Obstacles) -> bool:
