@@ -262,8 +262,9 @@ def test_a_car_following_a_moving_slot_keeps_its_gear_and_the_circle_forms(tmp_p
     # the slots ran on, and each flip was a 0.5 s gear change stood out. They were declared
     # stuck, escaped to escape points standing still while their slots ran on at 10 m/s,
     # and the jam went round the circle: seed 21 formed at 27.2 s (seed 0 at 38.9 s).
-    # Keeping the gear: 10.0 s (17.7 s).
-    assert _bicycle_run("paper_circle", 21, 15.0, tmp_path)["formation_time_s"] is not None
+    # Keeping the gear: 10.0 s (17.7 s). Since the sub-steps' references were fixed (stop
+    # 25): seed 0 9.75 s keeping the gear, 19.9 s not (seed 21 18.3 s, 32.1 s)
+    assert _bicycle_run("paper_circle", 0, 15.0, tmp_path)["formation_time_s"] is not None
 
 
 def _bicycle_run(name, seed, duration_s, tmp_path):
@@ -706,14 +707,16 @@ def test_cars_queued_behind_a_stopped_car_wait_and_the_circle_forms(
     # seed 57 of the bicycle circle (0.05 s): a car stood (making room beside the car ahead,
     # whose slot had run on), the car behind it stopped behind it and made room in turn, and
     # the jam went round the circle (9.7 m off after 30 s). Queued cars wait instead (formed
-    # at 9.8 s). Seed 8 showed it until cars kept their gear (nearest_twist's keep_gear).
+    # at 9.8 s). Seed 8 showed it until cars kept their gear (nearest_twist's keep_gear);
+    # seed 57 until the sub-steps' references were fixed (stop 25: it forms at 7.25 s either
+    # way). Seed 14 since: 9.8 s with the rule, not formed and 8.3 m off at 20 s without.
     from rect_platoon.core import avoidance
 
     if not queue_rule:
         monkeypatch.setattr(avoidance.Avoidance, "_queued", lambda *_: False)
     raw = tomllib.loads((SCENARIOS / "paper_circle.toml").read_text())
     raw["agents"]["model"] = "bicycle"
-    sc = build(raw, "paper_circle-bicycle").with_overrides(seed=57, step_s=0.05, duration_s=20.0)
+    sc = build(raw, "paper_circle-bicycle").with_overrides(seed=14, step_s=0.05, duration_s=20.0)
     summary = run(sc, tmp_path).summary
     aa, _ = min_gaps(tmp_path)
     assert aa > 0

@@ -549,7 +549,6 @@ class FormationController:
             self._numba
             and kernels.HAVE_NUMBA
             and not (self._car & cluster).any()
-            and not self.avoidance.on_lane.any()
             and not (len(obstacles.rects) or len(obstacles.circles))
         )
 
