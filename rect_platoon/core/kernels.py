@@ -886,7 +886,9 @@ def _cluster_rounds(q, rows, cluster, label, tau, used, budget, H, max_rounds, v
                 err[a, c] = q[a, c] - q_ref[a, c]
             w = np.mod(err[a, 2] + math.pi, 2 * math.pi) - math.pi  # potentials.wrap_angle
             err[a, 2] = math.pi if w == -math.pi else w
-        # _move (kernels.guarded_move: h zero outside rows)
+        # _move (kernels.guarded_move: h zero outside rows). math.exp is numpy's exp value
+        # for value on this machine (1e7 values checked); a numpy built for AVX-512 may differ
+        # by an ulp, which changes no guard (any decay in [0, 1] keeps it) but the bits
         h_move = np.where(rows, h, 0.0)
         for a in range(n):
             for c in range(3):
