@@ -8,7 +8,10 @@ more are measured:
 
 * **done**: the controller's CPU ms a step, its rounds (the most sub-steps any agent took)
   and its agent-rounds (an agent moved in a round: the clusters sub-step in lock step, each
-  at the least sub-step a member asks for);
+  at the least sub-step a member asks for). The agent-rounds and the next item are counted
+  on a twin of the controller in the same state that takes the clusters' Python loop (the
+  compiled one, kernels.cluster_rounds, is not instrumented): the same trajectory bit for
+  bit, checked;
 * **needed**: the agent-rounds the guard asks for at the least on these trajectories, with
   every agent on its own clock: for each agent and round, the distance its points moved over
   the bound it had (s / b), summed. A guard that lets an agent's points move at most its
@@ -22,12 +25,14 @@ more are measured:
   goals: the median CPU ms of ``do_step`` over the same number of steps (skipped where pyrvo
   is not installed).
 
-``--smoke``: N = 8, 5 + 2 steps, to check that it runs (tests/test_benchmarks.py).
+``--smoke``: N = 40, 20 + 3 steps (its clusters sub-step: the count's check runs), to check
+that it runs (tests/test_benchmarks.py).
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import sys
 import time
 from pathlib import Path
@@ -44,12 +49,14 @@ class GuardCount:
     def __init__(self, ctl):
         self.done = 0
         self.needed = 0.0
+        self.rounds = 0
         self._move = ctl._move
         ctl._move = self
 
     def __call__(self, t, q, h, cmd, ref_rate, rows, bound, twist):
         s = self._move(t, q, h, cmd, ref_rate, rows, bound, twist)
         moved = rows & (s > 0)
+        self.rounds += 1
         self.done += int(rows.sum())
         self.needed += float(np.sum(s[moved] / bound[moved]))
         return s
@@ -99,9 +106,9 @@ def main() -> int:
     p.add_argument("--n", type=int, default=1000, help="agents (even; default 1000)")
     p.add_argument("--before", type=int, default=450, help="steps run first (default 450)")
     p.add_argument("--steps", type=int, default=10, help="steps measured (default 10)")
-    p.add_argument("--smoke", action="store_true", help="N = 8, 5 + 2 steps: does it run?")
+    p.add_argument("--smoke", action="store_true", help="N = 40, 20 + 3 steps: does it run?")
     a = p.parse_args()
-    n, before, steps = (8, 5, 2) if a.smoke else (a.n, a.before, a.steps)
+    n, before, steps = (40, 20, 3) if a.smoke else (a.n, a.before, a.steps)
     if n < 2 or n % 2 or before < 0 or steps < 1:
         p.error("expected an even --n of at least 2, --before >= 0 and --steps >= 1")
 
@@ -116,20 +123,30 @@ def main() -> int:
         q = ctl.step(k * crowds.DT, q, crowds.DT, none)[0]
         if k % 50 == 49:
             print(f"  {k + 1} of {before} steps run first ({time.time() - t0:.0f} s)", flush=True)
-    count = GuardCount(ctl)
-    cpu, rounds = 0.0, 0
+    # the counts come from a twin in the same state that takes the Python loop of the clusters'
+    # sub-steps (the compiled one does not call _move; the same trajectory bit for bit)
+    twin = copy.deepcopy(ctl)
+    twin._compiled_rounds = lambda *args: False
+    count = GuardCount(twin)
+    cpu, rounds, twin_rounds, q_twin = 0.0, 0, 0, q.copy()
     for k in range(before, before + steps):
         t = time.process_time()
         q, _, sub = ctl.step(k * crowds.DT, q, crowds.DT, none)
         cpu += time.process_time() - t
         rounds += sub
+        q_twin, _, sub = twin.step(k * crowds.DT, q_twin, crowds.DT, none)
+        twin_rounds += sub
+    if not np.array_equal(q, q_twin) or count.rounds != twin_rounds:
+        print("crowd_floor: the counted twin left the measured run, or moved in rounds it did not"
+              f" count ({count.rounds} of {twin_rounds})", file=sys.stderr)  # fmt: skip
+        return 1
     per_agent, ns = gap_ns_per_pair(ctl, q, ControlParams().mu_m)
     orca = orca_ms(layout, q, steps)
     done, needed = count.done / steps, count.needed / steps
     floor_ms = needed * per_agent / 2 * ns * 1e-6 if per_agent else 0.0
     ms = cpu / steps * 1e3
     print(f"\ncrossing {n}, steps {before}-{before + steps} (t = {before * crowds.DT:.1f} s)")
-    print(f"  controller: {ms:.2f} ms a step (CPU, instrumented), {rounds / steps:.1f} rounds")
+    print(f"  controller: {ms:.2f} ms a step (CPU), {rounds / steps:.1f} rounds")
     print(f"  agent-rounds a step: done {done:.0f}, needed by the guard at the least {needed:.0f}")
     cost = f"{ns:.0f} ns a pair" if per_agent else "- (no near pairs)"
     print(f"  near pairs (gap < mu_m) per agent {per_agent:.2f}; gap kernel {cost}")
