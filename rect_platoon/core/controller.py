@@ -160,6 +160,18 @@ class FormationController:
             ag.inscribed_m, self._slope_m, horizon, self._numba,
         )  # fmt: skip
 
+    def _horizon_m(self) -> np.ndarray:
+        """Each agent's clearance before any gap is counted (a new array): the least of its
+        neighbours' farthest point within comm range and its sensing range's."""
+        ag = self.agents
+        r = ag.half_diagonal_m
+        return np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
+
+    @property
+    def _push_limit(self) -> np.ndarray:
+        """The heading push's bound (rad/s, per agent): its corners at push_corner_speed_mps."""
+        return self.params.push_corner_speed_mps / self.agents.half_diagonal_m
+
     @property
     def _slope_m(self) -> float:
         """Where the collision potential's slope vanishes: sqrt(b_agent) [29]."""
@@ -224,7 +236,7 @@ class FormationController:
         q_f, q_f_dot = self.formation.reference(t)
         grad = np.zeros((n, 3))  # Omega of [48] without the goal term: (D_i, E_i)
         r = ag.half_diagonal_m
-        clearance = np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
+        clearance = self._horizon_m()
         agent_gap, obstacle_gap = np.full(n, np.inf), np.full(n, np.inf)
 
         i, j, sees_ij, sees_ji = self.agent_pairs(q)
@@ -291,7 +303,7 @@ class FormationController:
         floor; bounded, the push still turns agents apart, in the same sense)."""
         p = self.params
         out = -np.column_stack([p.c1 * grad[:, 0], p.c1 * grad[:, 1], p.c2 * grad[:, 2]])
-        limit = p.push_corner_speed_mps / self.agents.half_diagonal_m
+        limit = self._push_limit
         out[:, 2] = np.minimum(np.maximum(out[:, 2], -limit), limit)
         return out
 
@@ -300,7 +312,7 @@ class FormationController:
         numba is (kernels.law_terms, the same operations)."""
         if self._numba and kernels.HAVE_NUMBA:
             p = self.params
-            limit = p.push_corner_speed_mps / self.agents.half_diagonal_m
+            limit = self._push_limit
             return kernels.law_terms(grad, q, q_ref, q_ref_dot, rho, p.c1, p.c2, limit, self._gain)
         repulse = self._repulse(grad)
         return repulse, self._law(q, q_ref, q_ref_dot, rho, repulse)
@@ -561,15 +573,14 @@ class FormationController:
         is called after every round (the kernel then does one at a time)."""
         p, ag = self.params, self.agents
         r = ag.half_diagonal_m
-        clear0 = np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
-        limit = p.push_corner_speed_mps / r
+        clear0, limit = self._horizon_m(), self._push_limit
         rows = np.zeros(ag.n, dtype=bool)
         most = 1 if self.on_substep is not None else 1 << 30
         rounds = 0
         while True:
             kept = self._cluster_list(q, cluster, label, clear0)
             done, status = kernels.cluster_rounds(
-                q, rows, cluster, label, tau, used, budget, H, most, self._verlet[0],
+                q, rows, cluster, label, tau, used, budget, H, most, kept[0][0],
                 VERLET_SKIN_M / 2, kept[3], kept[4], kept[2], DRIFT_SKIN_M / 2, ag.length_m,
                 ag.width_m, ag.comm_range_m, r, ag.inscribed_m, self._slope_m, clear0,
                 p.k_agent, p.a_agent, p.b_agent, p.smooth_order, macro.q_ref, macro.q_ref_dot,
@@ -670,9 +681,8 @@ class FormationController:
         macro step (``rows`` among them), the same object each time."""
         ag = self.agents
         n = ag.n
-        r = ag.half_diagonal_m
         grad = np.zeros((n, 3))
-        clearance = np.minimum(ag.comm_range_m - r - r.max(), ag.sensing_range_m - r)
+        clearance = self._horizon_m()
         i, j, sees_ij, sees_ji = self.agent_pairs(q, local=(cluster, rows, label, clearance))
         # the pairs' share of the clearance is the own cluster's, both ways (not what each sees)
         unused = np.full(n, np.inf)

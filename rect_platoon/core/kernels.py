@@ -685,6 +685,12 @@ def pair_terms(q, length, width, i, j, sees_ij, sees_ji, which, dist, k, a, b, p
     )  # fmt: skip
 
 
+def _wrap1(a):
+    """potentials.wrap_angle of one angle, operation for operation: to (-pi, pi]."""
+    w = np.mod(a + math.pi, 2 * math.pi) - math.pi
+    return math.pi if w == -math.pi else w
+
+
 def _law_terms(grad, q, q_ref, q_ref_dot, rho, c1, c2, limit, gain):
     n = q.shape[0]
     repulse, u = np.empty((n, 3)), np.empty((n, 3))
@@ -694,9 +700,8 @@ def _law_terms(grad, q, q_ref, q_ref_dot, rho, c1, c2, limit, gain):
         repulse[k, 2] = _np_min(_np_max(-(c2 * grad[k, 2]), -limit[k]), limit[k])
         for c in range(3):
             e = q[k, c] - q_ref[k, c]
-            if c == 2:  # potentials.wrap_angle, operation for operation
-                w = np.mod(e + math.pi, 2 * math.pi) - math.pi
-                e = math.pi if w == -math.pi else w
+            if c == 2:
+                e = _wrap1(e)
             u[k, c] = rho[k] * (-gain[c] * e + q_ref_dot[k, c]) + repulse[k, c]
     return repulse, u
 
@@ -850,14 +855,10 @@ def _cluster_rounds(q, rows, cluster, label, tau, used, budget, H, max_rounds, v
         _pair_terms(x, y, phi, length, width, i, j, sij, sji, every, dist, k_rep, a_rep, b_rep,
                     p, coef, norm, grad, unused, unused.copy())  # fmt: skip
         clearance = clear0.copy()
-        for e in range(m):
+        for e in range(m):  # the own cluster's share, both ways
             if label[i[e]] == label[j[e]]:
-                if dist[e] < clearance[i[e]]:
-                    clearance[i[e]] = dist[e]
-        for e in range(m):
-            if label[i[e]] == label[j[e]]:
-                if dist[e] < clearance[j[e]]:
-                    clearance[j[e]] = dist[e]
+                clearance[i[e]] = min(clearance[i[e]], dist[e])
+                clearance[j[e]] = min(clearance[j[e]], dist[e])
         q_ref, q_ref_dot = q_ref0.copy(), q_ref_dot0.copy()
         for a in range(n):
             if tracking[a]:
@@ -878,14 +879,11 @@ def _cluster_rounds(q, rows, cluster, label, tau, used, budget, H, max_rounds, v
         err = np.empty((n, 3))
         decay = np.empty((n, 3))
         for a in range(n):
-            h[a] = _np_min(least[label[a]], H - tau[a])
-            if rows[a] and not cluster[a]:
-                h[a] = H  # one piece
+            h[a] = _np_min(least[label[a]], H - tau[a])  # rows are cluster members only
             cap[a] = _np_min(bound[a], budget[a] - used[a])
             for c in range(3):
                 err[a, c] = q[a, c] - q_ref[a, c]
-            w = np.mod(err[a, 2] + math.pi, 2 * math.pi) - math.pi  # potentials.wrap_angle
-            err[a, 2] = math.pi if w == -math.pi else w
+            err[a, 2] = _wrap1(err[a, 2])
         # _move (kernels.guarded_move: h zero outside rows). math.exp is numpy's exp value
         # for value on this machine (1e7 values checked); a numpy built for AVX-512 may differ
         # by an ulp, which changes no guard (any decay in [0, 1] keeps it) but the bits
@@ -1261,6 +1259,7 @@ if HAVE_NUMBA:
     _np_min = _jit(_np_min)
     _guarded_move = _jit(_guarded_move)
     _cluster_rounds = _jit(_cluster_rounds)
+    _wrap1 = _jit(_wrap1)
     _law_terms = _jit(_law_terms)
     _holonomic_wants = _jit(_holonomic_wants)
     _repulsion_slope = _jit(_repulsion_slope)
