@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -29,6 +30,43 @@ def test_core_imports_without_sumo():
         "import rect_platoon.core.controller, rect_platoon.kinematic"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+WARM_UP_PROBE = """
+import dataclasses, sys, tempfile
+import numba
+import rect_platoon.core.kernels as k
+from rect_platoon.core.controller import warm_up
+from rect_platoon.kinematic import run
+from rect_platoon.scenario import load
+
+def loaded():
+    return {n: len(d.signatures) for n, d in vars(k).items()
+            if isinstance(d, numba.core.registry.CPUDispatcher)}
+
+scenarios = [load(sys.argv[1] + "/" + name + ".toml") for name in sys.argv[2:]]
+warm_up(scenarios[0].params)
+before = loaded()
+for sc in scenarios:
+    with tempfile.TemporaryDirectory() as out:
+        run(sc, out)
+after = loaded()
+print({n: after[n] - before[n] for n in after if after[n] != before[n]})
+"""
+
+
+def test_warm_up_loads_every_kernel_a_run_calls():
+    # a kernel warm_up leaves out is loaded (or, on a new install, compiled: 2-3 s) in the
+    # middle of the first run that needs it: the line past its obstacles takes every path
+    # (clusters that sub-step, exact and cross-cluster gaps, Algorithm 1's escapes), the
+    # narrow passage the car-like ones
+    pytest.importorskip("numba")
+    root = Path(__file__).resolve().parents[1] / "scenarios"
+    out = subprocess.run(
+        [sys.executable, "-c", WARM_UP_PROBE, str(root), "paper_line_obstacles", "narrow_passage"],
+        check=True, capture_output=True, text=True,
+    )  # fmt: skip
+    assert out.stdout.strip() == "{}", f"kernels first loaded after warm_up: {out.stdout}"
 
 
 def test_tracking_is_exact_exponential_decay():

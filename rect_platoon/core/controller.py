@@ -1030,6 +1030,12 @@ def warm_up(params: ControlParams) -> None:
     kernels.sweep_separation1(0.0, 0.0, 0.0, 3.0, 1.0, 5.0, 0.0, 4.0, 0.5, 0.2, 3.0, 1.0)
     kernels.vertices1(0.0, 0.0, 0.1, 3.0, 1.0, 0.5)
     kernels.components(3, np.array([0, 1]), np.array([1, 2]))  # the clusters of _advance
+    # the exact gaps and cross-cluster least gaps of _advance, Algorithm 1's least gaps
+    # (measured: missed here, the first crowded step compiled them, 2-3 s, on a new install)
+    i, j = np.array([0, 1]), np.array([1, 2])
+    kernels.agent_pairs_distance(q, agents.length_m, agents.width_m, i, j)
+    kernels.cross_least(i, j, np.ones(2), np.array([True, False]), np.arange(3), np.ones(3))
+    kernels.least_gaps(q[:, 0], q[:, 1], 0.1, 3.0, 1.0, *near.rects.T)
     kernels.nearest_twist(q, q[:, 2], 2.5, 0.3, 1.0, [True] * 3, None, None, KEEP_GEAR_SHARE)
     # a road-following formation's poses and lane scan (the plug-in's every step)
     path = PathFormation(_Formation("column", 2, spacing_m=5.0), [[0, 0], [9, 0], [9, 9]], 1.0)
