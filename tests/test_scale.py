@@ -767,13 +767,28 @@ def test_the_compiled_law_and_guard_are_the_numpy_ones():
             assert np.array_equal(a.view(np.int64), b.view(np.int64)), trial
 
 
-def test_the_compiled_guarded_move_is_the_numpy_one():
+def test_the_compiled_decay_is_numpys_within_an_ulp():
+    # kernels.exp_decay: the C library's exp compiled, numpy's on the numpy path
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(40)
+    gain = np.array([1.0, 1.0, 2.5])
+    h = np.concatenate([[0.0, 1e-9], rng.uniform(0, 0.5, 10_000)])
+    compiled, numpy_path = kernels.exp_decay(gain, h), kernels.exp_decay(gain, h, False)
+    np.testing.assert_array_max_ulp(compiled, numpy_path, maxulp=1)
+    assert np.all((compiled >= 0) & (compiled <= 1)) and np.all(compiled[0] == 1.0)
+
+
+def test_the_compiled_guarded_move_is_the_numpy_one(monkeypatch):
     # kernels.guarded_move compiled against its numpy path, bit for bit: random errors,
     # references, rho, sub-steps (zero ones too), repulsion, limits (inf included) and
     # bounds (negative ones too), agents in and out of the rows; and the move keeps its
-    # limits and its guard
+    # limits and its guard. The decay is the same for both (exp_decay's compiled exp and
+    # numpy's may differ by an ulp: the test above)
     if not kernels.HAVE_NUMBA:
         pytest.skip("numba is not installed")
+    decay = kernels.exp_decay
+    monkeypatch.setattr(kernels, "exp_decay", lambda gain, h, use_numba=True: decay(gain, h))
     rng = np.random.default_rng(41)
     for trial in range(300):
         n = int(rng.integers(1, 40))

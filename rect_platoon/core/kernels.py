@@ -785,6 +785,26 @@ def _guarded_move(err, decay, tracking, ref_rate, rho, h, repulse, max_speed, ma
     return dq, s
 
 
+def _exp_decay(gain, h):
+    out = np.empty((len(h), 3))
+    for a in range(len(h)):
+        for c in range(3):
+            out[a, c] = math.exp(-gain[c] * h[a])
+    return out
+
+
+def exp_decay(gain, h, use_numba=True):
+    """exp(-gain h) (n, 3) for gains (3,) and sub-steps h (n,): the goal term's decay.
+    Compiled, math.exp (LLVM's, the C library's); the numpy path, numpy's exp, which numpy 2.4
+    computes with its own SIMD code: measured with numpy 2.4.6, 4.7 % of values an ulp off the
+    C library's (none with the numpy of stops 13-25). Every compiled path (guarded_move,
+    cluster_rounds) takes this one, so that they agree bit for bit; the decay is in [0, 1]
+    either way, which is all the guard needs of it."""
+    if use_numba and HAVE_NUMBA:
+        return _exp_decay(np.asarray(gain, dtype=np.float64), np.asarray(h, dtype=np.float64))
+    return np.exp(-gain * h[:, None])
+
+
 def guarded_move(err, gain, tracking, ref_rate, rho, h, repulse, max_speed, max_turn, bound, r,
                  rows, use_numba=True):  # fmt: skip
     """The holonomic move of FormationController._move over sub-steps h (n,) of the agents
@@ -793,7 +813,7 @@ def guarded_move(err, gain, tracking, ref_rate, rho, h, repulse, max_speed, max_
     bound). Returns (dq (n, 3), s (n,): how far each agent's points move at most); zero
     outside rows. Compiled, the same operations in the same order as the numpy path."""
     h = np.where(rows, h, 0.0)
-    decay = np.exp(-gain * h[:, None])
+    decay = exp_decay(gain, h, use_numba)
     if use_numba and HAVE_NUMBA:
         return _guarded_move(
             err, decay, np.asarray(tracking, dtype=np.bool_), np.asarray(ref_rate, float), rho,
@@ -877,20 +897,15 @@ def _cluster_rounds(q, rows, cluster, label, tau, used, budget, H, max_rounds, v
                     least[label[a]] = w
         h, cap = np.empty(n), np.empty(n)
         err = np.empty((n, 3))
-        decay = np.empty((n, 3))
         for a in range(n):
             h[a] = _np_min(least[label[a]], H - tau[a])  # rows are cluster members only
             cap[a] = _np_min(bound[a], budget[a] - used[a])
             for c in range(3):
                 err[a, c] = q[a, c] - q_ref[a, c]
             err[a, 2] = _wrap1(err[a, 2])
-        # _move (kernels.guarded_move: h zero outside rows). math.exp is numpy's exp value
-        # for value on this machine (1e7 values checked); a numpy built for AVX-512 may differ
-        # by an ulp, which changes no guard (any decay in [0, 1] keeps it) but the bits
+        # _move (kernels.guarded_move: h zero outside rows; its compiled decay, exp_decay)
         h_move = np.where(rows, h, 0.0)
-        for a in range(n):
-            for c in range(3):
-                decay[a, c] = math.exp(-gain[c] * h_move[a])
+        decay = _exp_decay(gain, h_move)
         dq, s = _guarded_move(err, decay, tracking, ref_rate, rho, h_move, repulse, max_speed,
                               max_turn, cap, r, rows)  # fmt: skip
         for a in range(n):
@@ -1258,6 +1273,7 @@ if HAVE_NUMBA:
     _np_max = _jit(_np_max)
     _np_min = _jit(_np_min)
     _guarded_move = _jit(_guarded_move)
+    _exp_decay = _jit(_exp_decay)
     _cluster_rounds = _jit(_cluster_rounds)
     _wrap1 = _jit(_wrap1)
     _law_terms = _jit(_law_terms)
