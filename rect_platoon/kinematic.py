@@ -116,7 +116,9 @@ def _run(
         observe(t, q, cmd, force=True)
         for k in range(1, steps + 1):
             dt = min(scenario.step_s, scenario.duration_s - t)
-            q_new, _, ns = controller.step(t, q, dt, obstacles)
+            # the Command recorded at t is the step's first (Algorithm 1 is stateful: evaluated
+            # again at the same t it would move on twice in one step)
+            q_new, _, ns = controller.step(t, q, dt, obstacles, first=cmd)
             obstacles_new = obstacles.advanced(dt)
             t_new = k * scenario.step_s if k < steps else scenario.duration_s
             # the record at time t shows the pose at t against the references at t

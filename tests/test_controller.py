@@ -16,7 +16,7 @@ from rect_platoon.core.controller import FormationController
 from rect_platoon.core.formations import KINDS, Formation
 from rect_platoon.core.model import Agents, ControlParams, Obstacles
 from rect_platoon.kinematic import run
-from rect_platoon.scenario import build
+from rect_platoon.scenario import build, load
 
 
 def controller(n, formation, **agent_kw):
@@ -67,6 +67,28 @@ def test_warm_up_loads_every_kernel_a_run_calls():
         check=True, capture_output=True, text=True,
     )  # fmt: skip
     assert out.stdout.strip() == "{}", f"kernels first loaded after warm_up: {out.stdout}"
+
+
+@pytest.mark.parametrize("step_s", [0.05, 0.5])
+def test_a_kinematic_run_passes_algorithm_1_once_at_each_time(step_s, tmp_path, monkeypatch):
+    # Algorithm 1 keeps state (engagements, waypoints, the stall clocks): a run that also
+    # evaluated it for the record at the time the next step starts at moved it on twice
+    from rect_platoon.core.avoidance import Avoidance
+
+    times = []
+    update = Avoidance.update
+
+    def noted(self, t, *a, **kw):
+        times.append(round(t, 9))
+        return update(self, t, *a, **kw)
+
+    monkeypatch.setattr(Avoidance, "update", noted)
+    root = Path(__file__).resolve().parents[1] / "scenarios"
+    sc = load(root / "paper_line_obstacles.toml").with_overrides(step_s=step_s, duration_s=3.0)
+    run(sc, tmp_path)
+    macro = int(np.ceil(step_s / sc.params.max_substep_s - 1e-9))
+    assert len(times) == len(set(times)), "Algorithm 1 passed twice at some time"
+    assert len(times) == round(3.0 / step_s) * macro + 1  # and the record's at the end
 
 
 def test_tracking_is_exact_exponential_decay():
