@@ -826,3 +826,39 @@ def test_least_gaps_is_the_least_of_every_pairs_gap(seed):
                 assert got[a] < 1e-9
     assert np.all(np.isinf(kernels.least_gaps([0.0, 1.0], [0.0, 0.0], 0.0, 3.0, 1.0,
                                               *([np.zeros(0)] * 5))))  # fmt: skip
+
+
+def test_the_compiled_rect_circle_and_point_rect_rows_are_numpys():
+    # kernels.rect_circle_rows and kernels.point_rect_dists (the controller's obstacle terms)
+    # against geometry's numpy functions, and kernels.rect_rect_rows against pair_distance
+    # (the same kernel, broadcast), bit for bit: random sizes and headings, circles
+    # near and far, inside (a circle's centre on the rectangle's), zero radii, empty rows
+    from rect_platoon.core import kernels
+
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(3)
+    for trial in range(300):
+        m = int(rng.integers(0, 30))
+        x, y = rng.normal(scale=5, size=(2, m))
+        phi = rng.uniform(-7, 7, m)
+        length, width = rng.uniform(0.5, 12, m), rng.uniform(0.3, 3, m)
+        spread = rng.choice([0.1, 3.0, 20.0])
+        circles = np.column_stack(
+            [x + rng.normal(scale=spread, size=m), y + rng.normal(scale=3, size=m),
+             rng.uniform(0, 2, m) * (rng.random(m) < 0.9)]
+        )  # fmt: skip
+        if m and trial % 5 == 0:
+            circles[0, :2] = x[0], y[0]
+        got = kernels.rect_circle_rows(x, y, phi, length, width, circles)
+        want = rect_circle_distance(x, y, phi, length, width, *circles.T)
+        for a, b in ((got.dist, want.dist), (got.grad_i, want.grad_i), (got.grad_j, want.grad_j)):
+            assert np.array_equal(np.asarray(a).view(np.int64), np.asarray(b).view(np.int64))
+        rects = np.column_stack([circles[:, :2], phi[::-1], length[::-1], width[::-1]])
+        got = kernels.rect_rect_rows(x, y, phi, length, width, rects)
+        want = kernels.pair_distance(x, y, phi, length, width, *rects.T)
+        for a, b in ((got.dist, want.dist), (got.grad_i, want.grad_i), (got.grad_j, want.grad_j)):
+            assert np.array_equal(np.asarray(a).view(np.int64), np.asarray(b).view(np.int64))
+        got = kernels.point_rect_dists(x, y, rects)
+        want = np.asarray(point_rect(x, y, *rects.T).dist, dtype=float)
+        assert np.array_equal(got.view(np.int64), want.view(np.int64))

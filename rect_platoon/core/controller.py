@@ -41,7 +41,7 @@ import numpy as np
 from . import kernels
 from .avoidance import AGENT, CIRCLE, RECT, TRACKING, Avoidance
 from .formations import Formation, PathFormation
-from .geometry import point_rect, rect_circle_distance
+from .geometry import rect_circle_distance
 from .kernels import (
     accumulate_pairs,
     agent_pairs_distance,
@@ -392,18 +392,18 @@ class FormationController:
                 o = o.copy()
                 o[:, :2] += vel[ok] * tau[ai, None]
             if kind == RECT:
-                seen = point_rect(q[ai, 0], q[ai, 1], *o.T).dist <= ag.sensing_range_m[ai]
+                seen = kernels.point_rect_dists(q[ai, 0], q[ai, 1], o, self._numba)
+                seen = seen <= ag.sensing_range_m[ai]
                 ai, ok, o = ai[seen], ok[seen], o[seen]
-                od = pair_distance(
-                    q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai], ag.width_m[ai], *o.T,
-                    use_numba=self._numba,
-                )  # fmt: skip
+                od = kernels.rect_rect_rows(
+                    q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai], ag.width_m[ai], o, self._numba
+                )
             else:
                 centre_gap = np.hypot(q[ai, 0] - o[:, 0], q[ai, 1] - o[:, 1]) - o[:, 2]
                 seen = centre_gap <= ag.sensing_range_m[ai]
                 ai, ok, o = ai[seen], ok[seen], o[seen]
-                od = rect_circle_distance(
-                    q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai], ag.width_m[ai], *o.T
+                od = kernels.rect_circle_rows(
+                    q[ai, 0], q[ai, 1], q[ai, 2], ag.length_m[ai], ag.width_m[ai], o, self._numba
                 )
             if not ai.size:
                 continue

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .geometry import PairDistance, rect_rect_distance
+from .geometry import PairDistance, point_rect, rect_circle_distance, rect_rect_distance
 from .potentials import _step_coefficients, repulsion
 
 try:
@@ -173,6 +173,88 @@ def least_gaps(cx, cy, phi, length, width, x, y, p, lengths, widths, use_numba=T
         cx, cy, float(phi), float(length), float(width),
         *(np.ascontiguousarray(v, dtype=np.float64) for v in (x, y, p, lengths, widths)),
     )  # fmt: skip
+
+
+def _point_rect_dists(px, py, o):
+    """geometry.point_rect(px, py, *o.T).dist: the points (m,) against the rectangles o
+    (m, 5), the same operations (hypot, numpy's clip by minimum and maximum)."""
+    m = px.shape[0]
+    out = np.empty(m)
+    for k in range(m):
+        c, s = math.cos(o[k, 2]), math.sin(o[k, 2])
+        dx, dy = px[k] - o[k, 0], py[k] - o[k, 1]
+        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        hb, ha = o[k, 3] / 2, o[k, 4] / 2
+        qx = min(max(lx, -hb), hb)
+        qy = min(max(ly, -ha), ha)
+        out[k] = math.hypot(lx - qx, ly - qy)
+    return out
+
+
+def point_rect_dists(px, py, o, use_numba=True):
+    """geometry.point_rect(px, py, *o.T).dist, compiled (about 50 us a call of numpy on the
+    few pairs of a co-simulation step, a microsecond compiled; tests/test_geometry.py checks
+    the two bit for bit)."""
+    if not (use_numba and HAVE_NUMBA):
+        return point_rect(px, py, *np.asarray(o, dtype=float).T).dist
+    return _point_rect_dists(_f64(px), _f64(py), _f64(np.asarray(o, dtype=float).reshape(-1, 5)))
+
+
+def rect_rect_rows(x, y, phi, length, width, rects, use_numba=True) -> PairDistance:
+    """pair_distance of the rectangles (m,) against the rectangles ``rects`` (m, 5), row by
+    row: the same kernel, without pair_distance's broadcasting (about 30 us of a
+    co-simulation step's few pairs; this about 5)."""
+    rects = np.asarray(rects, dtype=float).reshape(-1, 5)
+    if not (use_numba and HAVE_NUMBA):
+        return rect_rect_distance(x, y, phi, length, width, *rects.T)
+    out = _rect_rect_all(
+        _f64(x), _f64(y), _f64(phi), _f64(length), _f64(width),
+        *(_f64(rects[:, c]) for c in range(5)),
+    )  # fmt: skip
+    return PairDistance(np.ascontiguousarray(out[:, 0]), out[:, 1:4], out[:, 4:7])
+
+
+def _rect_circle_rows(x, y, phi, b, a, circles):
+    m = x.shape[0]
+    out = np.empty((m, 7))
+    for k in range(m):
+        cx, cy = circles[k, 0], circles[k, 1]
+        c, s = math.cos(phi[k]), math.sin(phi[k])
+        dx, dy = cx - x[k], cy - y[k]
+        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        hb, ha = b[k] / 2, a[k] / 2
+        qx = min(max(lx, -hb), hb)
+        qy = min(max(ly, -ha), ha)
+        fx, fy = lx - qx, ly - qy
+        dist = math.hypot(fx, fy)
+        ux, uy = (fx / dist, fy / dist) if dist > 0 else (0.0, 0.0)
+        pcx, pcy = x[k] + c * qx - s * qy, y[k] + s * qx + c * qy
+        nx, ny = -(c * ux - s * uy), -(s * ux + c * uy)
+        if dist <= 0:  # the centre inside: away from the rectangle's centre
+            ex, ey = x[k] - cx, y[k] - cy
+            dn = math.hypot(ex, ey)
+            safe = dn if dn > 0 else 1.0
+            nx = ex / safe if dn > 0 else 1.0
+            ny = ey / safe
+        out[k, 0] = dist - circles[k, 2]
+        out[k, 1], out[k, 2] = nx, ny
+        out[k, 3] = -nx * (pcy - y[k]) + ny * (pcx - x[k])
+        out[k, 4], out[k, 5], out[k, 6] = -nx, -ny, 0.0
+    return out
+
+
+def rect_circle_rows(x, y, phi, length, width, circles, use_numba=True) -> PairDistance:
+    """geometry.rect_circle_distance(x, y, phi, length, width, *circles.T) for the rectangles
+    (m,) against the circles (m, 3), compiled: the same operations, one pair at a time (about
+    100 us a call of numpy on the few pairs of a co-simulation step; tests/test_geometry.py
+    checks the two bit for bit)."""
+    if not (use_numba and HAVE_NUMBA):
+        return rect_circle_distance(x, y, phi, length, width, *np.asarray(circles, float).T)
+    out = _rect_circle_rows(
+        _f64(x), _f64(y), _f64(phi), _f64(length), _f64(width),
+        _f64(np.asarray(circles, dtype=float).reshape(-1, 3)),
+    )  # fmt: skip
+    return PairDistance(np.ascontiguousarray(out[:, 0]), out[:, 1:4], out[:, 4:7])
 
 
 def _rect_rect_pairs(x, y, phi, b, a, ii, jj):
@@ -1293,6 +1375,8 @@ if HAVE_NUMBA:
     _rect_rect_all = _jit(_rect_rect_all)
     _least_gaps = _jit(_least_gaps)
     _rect_rect_pairs = _jit(_rect_rect_pairs)
+    _point_rect_dists = _jit(_point_rect_dists)
+    _rect_circle_rows = _jit(_rect_circle_rows)
     _point_segment1 = _jit(_point_segment1)
     point_rect_dist1 = _jit(point_rect_dist1)
     segment_rect_dist1 = _jit(segment_rect_dist1)
