@@ -21,6 +21,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+from bits import same_bits
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -853,12 +854,12 @@ def test_the_compiled_rect_circle_and_point_rect_rows_are_numpys():
         got = kernels.rect_circle_rows(x, y, phi, length, width, circles)
         want = rect_circle_distance(x, y, phi, length, width, *circles.T)
         for a, b in ((got.dist, want.dist), (got.grad_i, want.grad_i), (got.grad_j, want.grad_j)):
-            assert np.array_equal(np.asarray(a).view(np.int64), np.asarray(b).view(np.int64))
+            assert same_bits(a, b)
         rects = np.column_stack([circles[:, :2], phi[::-1], length[::-1], width[::-1]])
         got = kernels.rect_rect_rows(x, y, phi, length, width, rects)
         want = kernels.pair_distance(x, y, phi, length, width, *rects.T)
         for a, b in ((got.dist, want.dist), (got.grad_i, want.grad_i), (got.grad_j, want.grad_j)):
-            assert np.array_equal(np.asarray(a).view(np.int64), np.asarray(b).view(np.int64))
+            assert same_bits(a, b)
         got = kernels.point_rect_dists(x, y, rects)
         want = np.asarray(point_rect(x, y, *rects.T).dist, dtype=float)
-        assert np.array_equal(got.view(np.int64), want.view(np.int64))
+        assert same_bits(got, want)

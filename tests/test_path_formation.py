@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
+from bits import same_bits
 
 from rect_platoon.core.formations import Formation, PathFormation, Subset
 from rect_platoon.core.potentials import wrap_angle
@@ -251,7 +252,7 @@ def test_the_compiled_path_poses_are_the_numpy_ones(monkeypatch):
             want += path.reference(t)
         monkeypatch.setattr(kernels, "HAVE_NUMBA", True)
         for a, b in zip(got + fresh, want):
-            assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64)), trial
+            assert same_bits(a, b), trial
 
 
 def test_the_compiled_blocked_samples_are_the_numpy_ones(monkeypatch):

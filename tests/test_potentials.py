@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from bits import same_bits
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -333,7 +334,7 @@ def test_the_compiled_repulsion_slope_is_the_numpy_one(p):
         near = d < math.sqrt(b)
         want[near] = repulsion(d[near], k, a, b, p)[1]
         if p <= 2:
-            assert np.array_equal(got.view(np.int64), want.view(np.int64))
+            assert same_bits(got, want)
         else:
             np.testing.assert_allclose(got, want, rtol=1e-14, atol=0)
         assert np.all(got[~near] == 0) and np.all(got[near] < 0)

@@ -12,6 +12,7 @@ import itertools
 
 import numpy as np
 import pytest
+from bits import same_bits
 
 import rect_platoon.core.controller as controller_module
 from rect_platoon.core import kernels
@@ -259,7 +260,7 @@ def test_compiled_bookkeeping_equals_numpy(seed):
     want = grad.copy()
     np.add.at(want, index, slope[:, None] * rows)
     kernels.scatter_add_slopes(grad, index, slope, rows)
-    assert np.array_equal(grad.view(np.int64), want.view(np.int64))
+    assert same_bits(grad, want)
     xy = rng.uniform(-30, 30, (60, 2))
     comm = rng.uniform(5, 15, 60)
     i, j, _ = neighbour_pairs(xy, 17.0)
@@ -711,7 +712,7 @@ def test_the_fused_pair_terms_are_the_three_calls(order):
         )
         want[3][w] = pd.dist
         for a, b in zip(got, want):
-            assert np.array_equal(a.view(np.int64), b.view(np.int64))
+            assert same_bits(a, b)
         close += int(np.sum(pd.dist < np.sqrt(p.b_agent)))
     assert close > 100  # the slope was not zero throughout
 
@@ -749,7 +750,7 @@ def test_the_compiled_law_and_guard_are_the_numpy_ones():
         repulse_np = ctl._repulse(grad)
         u_np = ctl._law(q, q_ref, q_ref_dot, rho, repulse_np)
         for a, b in ((repulse, repulse_np), (u, u_np)):
-            assert np.array_equal(a.view(np.int64), b.view(np.int64)), trial
+            assert same_bits(a, b), trial
         rows = rng.random(n) < 0.7
         clearance = np.where(rng.random(n) < 0.1, np.inf, rng.uniform(-0.01, 2.0, n))
         obstacle_time = np.where(rng.random(n) < 0.5, np.inf, rng.uniform(0.0, 0.2, n))
@@ -764,7 +765,7 @@ def test_the_compiled_law_and_guard_are_the_numpy_ones():
         wants_np = ctl._wants(bound_np, speed_np, cmd)
         assert twist is None and twist_np is None
         for a, b in ((speed, speed_np), (bound, bound_np), (wants, wants_np)):
-            assert np.array_equal(a.view(np.int64), b.view(np.int64)), trial
+            assert same_bits(a, b), trial
 
 
 def test_the_compiled_decay_is_numpys_within_an_ulp():
@@ -807,8 +808,8 @@ def test_the_compiled_guarded_move_is_the_numpy_one(monkeypatch):
         args = (err, gain, tracking, ref_rate, rho, h, repulse, speed, turn, bound, r, rows)
         dq, s = kernels.guarded_move(*args)
         dq_np, s_np = kernels.guarded_move(*args, use_numba=False)
-        assert np.array_equal(dq.view(np.int64), dq_np.view(np.int64))
-        assert np.array_equal(s.view(np.int64), s_np.view(np.int64))
+        assert same_bits(dq, dq_np)
+        assert same_bits(s, s_np)
         assert np.all(s <= np.maximum(bound, 0.0)) and np.all(dq[~rows] == 0)
         moving = h > 0  # (inf x 0: a zero sub-step moves nothing)
         assert np.all(dq[~moving] == 0)

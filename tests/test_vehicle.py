@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from bits import same_bits
 from oracle import corners, min_gaps
 
 from rect_platoon.analysis import load_run
@@ -247,7 +248,7 @@ def test_the_compiled_nearest_twist_is_the_numpy_one():
                 u, heading, wheelbase, km, lam, reverse, keep_gear, pushed, KEEP_GEAR_SHARE
             )
             for a, b in zip(got, want):
-                assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64))
+                assert same_bits(a, b)
     # one car and scalars, as the controller passes them
     one = nearest_twist(u[:1], heading[:1], 2.5, 0.3, 1.0, [True], [1.0], push[:1])
     got = kernels.nearest_twist(
