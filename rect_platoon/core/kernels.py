@@ -877,11 +877,11 @@ def _exp_decay(gain, h):
 
 def exp_decay(gain, h, use_numba=True):
     """exp(-gain h) (n, 3) for gains (3,) and sub-steps h (n,): the goal term's decay.
-    Compiled, math.exp (LLVM's, the C library's); the numpy path, numpy's exp, which numpy 2.4
-    computes with its own SIMD code: measured with numpy 2.4.6, 4.7 % of values an ulp off the
-    C library's (none with the numpy of stops 13-25). Every compiled path (guarded_move,
-    cluster_rounds) takes this one, so that they agree bit for bit; the decay is in [0, 1]
-    either way, which is all the guard needs of it."""
+    Compiled, math.exp (the C library's); the numpy path, numpy's own exp, which need not
+    agree: measured with numpy 2.4.6, 4.7 % of values an ulp apart (stop 25 found none in 1e7
+    values, with the numpy it had). Every compiled path (guarded_move, cluster_rounds) takes
+    this one, so that they agree bit for bit; the decay is in [0, 1] either way, which is all
+    the guard needs of it."""
     if use_numba and HAVE_NUMBA:
         return _exp_decay(np.asarray(gain, dtype=np.float64), np.asarray(h, dtype=np.float64))
     return np.exp(-gain * h[:, None])
