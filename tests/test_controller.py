@@ -33,7 +33,7 @@ def test_core_imports_without_sumo():
 
 
 WARM_UP_PROBE = """
-import dataclasses, sys, tempfile
+import sys, tempfile
 import numba
 import rect_platoon.core.kernels as k
 from rect_platoon.core.controller import warm_up
