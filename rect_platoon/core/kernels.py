@@ -177,17 +177,15 @@ def least_gaps(cx, cy, phi, length, width, x, y, p, lengths, widths, use_numba=T
 
 def _point_rect_dists(px, py, o):
     """geometry.point_rect(px, py, *o.T).dist: the points (m,) against the rectangles o
-    (m, 5), the same operations (hypot, numpy's clip by minimum and maximum)."""
+    (m, 5), the same operations (_point_rect2's, then hypot as numpy's point_rect)."""
     m = px.shape[0]
     out = np.empty(m)
     for k in range(m):
         c, s = math.cos(o[k, 2]), math.sin(o[k, 2])
-        dx, dy = px[k] - o[k, 0], py[k] - o[k, 1]
-        lx, ly = c * dx + s * dy, -s * dx + c * dy
-        hb, ha = o[k, 3] / 2, o[k, 4] / 2
-        qx = min(max(lx, -hb), hb)
-        qy = min(max(ly, -ha), ha)
-        out[k] = math.hypot(lx - qx, ly - qy)
+        _, _, _, fx, fy = _point_rect2(
+            px[k], py[k], o[k, 0], o[k, 1], c, s, o[k, 3] / 2, o[k, 4] / 2
+        )
+        out[k] = math.hypot(fx, fy)
     return out
 
 
@@ -220,15 +218,9 @@ def _rect_circle_rows(x, y, phi, b, a, circles):
     for k in range(m):
         cx, cy = circles[k, 0], circles[k, 1]
         c, s = math.cos(phi[k]), math.sin(phi[k])
-        dx, dy = cx - x[k], cy - y[k]
-        lx, ly = c * dx + s * dy, -s * dx + c * dy
-        hb, ha = b[k] / 2, a[k] / 2
-        qx = min(max(lx, -hb), hb)
-        qy = min(max(ly, -ha), ha)
-        fx, fy = lx - qx, ly - qy
-        dist = math.hypot(fx, fy)
+        _, pcx, pcy, fx, fy = _point_rect2(cx, cy, x[k], y[k], c, s, b[k] / 2, a[k] / 2)
+        dist = math.hypot(fx, fy)  # geometry's point_rect: hypot, not _point_rect2's square
         ux, uy = (fx / dist, fy / dist) if dist > 0 else (0.0, 0.0)
-        pcx, pcy = x[k] + c * qx - s * qy, y[k] + s * qx + c * qy
         nx, ny = -(c * ux - s * uy), -(s * ux + c * uy)
         if dist <= 0:  # the centre inside: away from the rectangle's centre
             ex, ey = x[k] - cx, y[k] - cy
