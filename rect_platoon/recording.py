@@ -245,7 +245,9 @@ if HAVE_NUMBA:
 
     _nines = numba.njit(cache=True, nogil=True)(_nines)
     _round9_into = numba.njit(cache=True, nogil=True)(_round9_into)
-    _write_fixed = numba.njit(cache=True, nogil=True)(_write_fixed)
+    # inlined into _csv_rows: a call of a compiled function with array arguments takes and
+    # drops a reference to each (atomic counts), about 7 % of the row writer's time
+    _write_fixed = numba.njit(cache=True, nogil=True, inline="always")(_write_fixed)
     _csv_rows = numba.njit(cache=True, nogil=True)(_csv_rows)
 
 
@@ -332,8 +334,15 @@ def _mode_index(mode):
     """Each mode's place in _MODES, or None when a mode is not one of them."""
     mode = np.asarray(mode)
     index = np.full(mode.shape, -1)
-    for k, m in enumerate(_MODES):
-        index[mode == m] = k
+    # most agents track: the other modes are looked for among the rest only (a comparison
+    # of an object array is a Python call per element, 20 us at n = 1000)
+    tracking = mode == _MODES[0]
+    index[tracking] = 0
+    rest = np.flatnonzero(~tracking)
+    if rest.size:
+        others = mode[rest]
+        for k, m in enumerate(_MODES[1:], start=1):
+            index[rest[others == m]] = k
     return None if (index < 0).any() else index
 
 

@@ -225,3 +225,33 @@ def test_persons_are_found_once_the_first_one_is_there():
         calls.close()
     finally:
         conn.close()
+
+
+def test_a_sumo_run_gathers_and_records_its_obstacles_in_the_same_order_in_every_process(
+    tmp_path,
+):
+    """The other vehicles come from a set of IDs, whose order follows the process's string
+    hashing (PYTHONHASHSEED): gathered in that order, two runs of one scenario summed their
+    obstacle terms and wrote obstacles.csv in different orders (seen at stop 31 in the street
+    scenario, hash seeds 1 and 2)."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    short = tmp_path / "street.toml"
+    street = root / "scenarios" / "street_parked_pedestrians.toml"
+    short.write_text(f'[scenario]\nextends = "{street}"\nduration_s = 20.0\n')
+    outs = []
+    for seed in ("1", "2"):
+        out = tmp_path / f"run{seed}"
+        env = {**__import__("os").environ, "PYTHONHASHSEED": seed}
+        cmd = [sys.executable, "-m", "rect_platoon", "run", str(short), "--out", str(out)]
+        r = subprocess.run([*cmd, "--no-plots"], env=env, capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr[-2000:]
+        outs.append(out)
+    first = (outs[0] / "obstacles.csv").read_bytes()
+    assert first.count(b"\n") > 100  # vehicles and persons were gathered
+    assert first == (outs[1] / "obstacles.csv").read_bytes()
+    assert (outs[0] / "trajectories.csv").read_bytes() == (
+        outs[1] / "trajectories.csv"
+    ).read_bytes()

@@ -306,3 +306,16 @@ print("pandas" in sys.modules)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
     assert load_run(tmp_path).time_s.size == 3
+
+
+@pytest.mark.parametrize("kind", [object, str])
+def test_mode_index_finds_each_mode_and_gives_up_on_an_unknown_one(kind):
+    rng = np.random.default_rng(5)
+    modes = ("tracking", "escaping", "yielding")
+    for share in (1.0, 0.9, 0.0):  # all tracking, most, none
+        pick = np.where(rng.random(200) < share, 0, rng.integers(1, 3, 200))
+        mode = np.array([modes[k] for k in pick], dtype=kind)
+        assert recording._mode_index(mode).tolist() == pick.tolist()
+        odd = mode.copy()
+        odd[17] = "parking"
+        assert recording._mode_index(odd) is None

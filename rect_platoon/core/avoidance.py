@@ -191,6 +191,9 @@ class Avoidance:
         self._geo = _Shapes(params.kernel != "numpy")
         self._lane_miss: list[tuple | None] = [None] * n  # (key, t) of the last lane not found
         self.on_lane = np.zeros(n, dtype=bool)  # cars following a lane now (_follow_lane)
+        # every agent tracking: the mode column _priorities starts from (an object array's
+        # copy: np.full of a str is a Python loop, 56 us at n = 1000 against 4)
+        self._all_tracking = np.full(n, TRACKING, dtype=object)
 
     def remapped(self, old_of_new, length_m, width_m, car=None) -> "Avoidance":
         """The bookkeeping for a new set of agents: ``old_of_new[a]`` is new agent a's index
@@ -786,7 +789,7 @@ class Avoidance:
 
         rho[yielding] = 0.0
         self._last_rho = rho
-        mode = np.full(n, TRACKING, dtype=object)
+        mode = self._all_tracking.copy()
         mode[engaged] = ESCAPING
         mode[yielding] = YIELDING
         return rho, mode

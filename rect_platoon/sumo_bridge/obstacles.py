@@ -251,7 +251,10 @@ class Surroundings:
         :meth:`gather` keeps, so nothing it would keep is left out.
         """
         vehicle = self.conn.vehicle
-        ids = list(others)
+        # in a fixed order (``others`` is a set, whose order follows the process's string
+        # hashing: two runs of one scenario summed their obstacle terms, and recorded their
+        # obstacles, in different orders)
+        ids = sorted(others)
         if not ids:  # no other traffic (a platoon alone, a benchmark): nothing to convert
             self._gathers += 1
             self._drop_stale_trails()
