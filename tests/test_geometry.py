@@ -863,3 +863,56 @@ def test_the_compiled_rect_circle_and_point_rect_rows_are_numpys():
         got = kernels.point_rect_dists(x, y, rects)
         want = np.asarray(point_rect(x, y, *rects.T).dist, dtype=float)
         assert same_bits(got, want)
+
+
+def test_algorithm_1s_release_test_at_once_is_each_engagements_own():
+    # Avoidance._releases (kernels.still_blocks, every holonomic agent's engagements at once)
+    # against Avoidance._blocks(for_engaging=False) of each: random crowds with agents,
+    # rectangles and circles engaged, goals on neighbours (the swapped-pair rule), far and
+    # near; and an engaged obstacle no longer seen is released
+    from rect_platoon.core import kernels
+    from rect_platoon.core.avoidance import AGENT, CIRCLE, RECT, Avoidance, Engagement
+    from rect_platoon.core.model import Agents, ControlParams, Obstacles
+
+    if not kernels.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(11)
+    released = kept = 0
+    for trial in range(200):
+        n = int(rng.integers(2, 12))
+        length, width = rng.uniform(1, 6, n), rng.uniform(0.5, 2.5, n)
+        agents = Agents(length, width)
+        q = np.column_stack([rng.normal(scale=4, size=(n, 2)), rng.uniform(-4, 4, n)])
+        m, k = int(rng.integers(0, 4)), int(rng.integers(0, 4))
+        rects = np.column_stack(
+            [rng.normal(scale=5, size=(m, 2)), rng.uniform(-4, 4, m), rng.uniform(1, 8, (m, 2))]
+        )  # fmt: skip
+        circles = np.column_stack([rng.normal(scale=5, size=(k, 2)), rng.uniform(0.2, 3, k)])
+        obstacles = Obstacles(rects, circles)
+        av = Avoidance(n, ControlParams(), length, width)
+        av.goal = q[:, :2] + rng.normal(scale=6, size=(n, 2))
+        on_neighbour = rng.random(n) < 0.3  # some goals on a neighbour (or near one)
+        other = rng.integers(0, n, n)
+        av.goal[on_neighbour] = q[other[on_neighbour], :2] + rng.normal(scale=0.5, size=(1, 2))
+        keys = {RECT: obstacles.rect_keys, CIRCLE: obstacles.circle_keys}
+        av._obstacle_index = {(kd, key): i for kd in keys for i, key in enumerate(keys[kd])}
+        for i in range(n):
+            for j in range(n):
+                if j != i and rng.random() < 0.4:
+                    av.engaged[i][(AGENT, j)] = Engagement(AGENT, j, 0.0, 1, 0)
+            for kind, ks in keys.items():
+                for key in ks:
+                    if rng.random() < 0.5:
+                        av.engaged[i][(kind, key)] = Engagement(kind, key, 0.0, 1, 0)
+        if trial % 7 == 0 and n:  # one seen no more
+            av.engaged[0][(RECT, ("scenario", "gone"))] = Engagement(RECT, "gone", 0.0, 1, 0)
+        engaged = [i for i in range(n) if av.engaged[i]]
+        gone = av._releases(engaged, q, agents, obstacles)
+        for i in engaged:
+            for key in av.engaged[i]:
+                shape = av._shape(key, q, agents, obstacles)
+                want = shape is None or not av._blocks(i, key, shape, q, for_engaging=False)
+                assert ((i, key) in gone) == want, (trial, i, key)
+                released += want
+                kept += not want
+    assert released > 100 and kept > 100  # both outcomes were tested

@@ -344,11 +344,18 @@ class Avoidance:
                 # each other. Move to where the agent fits turned, then carry on.
                 self._make_room(i, key, t, q, qf, agents, obstacles, formation_heading)
 
-        for i in list(compress(range(self.n), self.engaged)):
+        engaged = list(compress(range(self.n), self.engaged))
+        # line 31: release what no longer stands in the way (or is gone: an agent that left,
+        # an obstacle no longer seen); the holonomic agents' tests at once (what each agent's
+        # turn below changes is its own state only)
+        gone = self._releases(engaged, q, agents, obstacles)
+        for i in engaged:
             eng = self.engaged[i]
-            # line 31: release what no longer stands in the way (or is gone: an agent that
-            # left, an obstacle no longer seen)
             for key in list(eng):
+                if not self.car[i] and self._geo.compiled:
+                    if (i, key) in gone:
+                        del eng[key]
+                    continue
                 shape = self._shape(key, q, agents, obstacles)
                 if shape is None or (
                     eng[key].room is None
@@ -370,7 +377,8 @@ class Avoidance:
             if e.lane is not None:
                 self._follow_lane(i, key, e, shape, t, q, agents, obstacles, formation_heading)
                 continue
-            self.target[i] = self._waypoints(i, e, shape)[e.waypoint]
+            wp = self._waypoints(i, e, shape)  # (the walk's state does not change below)
+            self.target[i] = wp[e.waypoint]
             if e.backup is not None:
                 dist = float(np.hypot(*(q[i, :2] - e.backup)))
                 if dist < self.params.eps_m or self._stalled(i, t, dist, key, -1):
@@ -397,8 +405,7 @@ class Avoidance:
                     e.backed_up = True
                     self.target[i] = e.backup
                     continue
-            if dist < self.params.eps_m or stalled or self._next_in_sight(i, q, e, key, shape):
-                wp = self._waypoints(i, e, shape)
+            if dist < self.params.eps_m or stalled or self._next_in_sight(i, q, e, key, shape, wp):
                 nxt = (e.waypoint + (1 if e.sigma < 0 else -1)) % len(wp)
                 goal = self.goal[i]
                 # Choice: the walk goes on only while the next vertex is nearer the goal, so it
@@ -418,10 +425,58 @@ class Avoidance:
 
         return self._priorities()
 
-    def _next_in_sight(self, i, q, e, key, shape) -> bool:
+    def _releases(self, engaged, q, agents, obstacles) -> set:
+        """(i, key) of the holonomic agents ``engaged`` whose engagement with ``key`` line 31
+        releases now: the object is gone, or no longer in the way (:meth:`_blocks` with
+        ``for_engaging=False``, here for all of them in one compiled loop,
+        kernels.still_blocks: the same scalar kernels in the same order). Empty without the
+        compiled kernels (update then tests each in turn)."""
+        gone: set = set()
+        if not self._geo.compiled:
+            return gone
+        keys, ci, agent_j, rect_k, circle_k = [], [], [], [], []
+        for i in engaged:
+            if self.car[i]:
+                continue
+            for key, e in self.engaged[i].items():
+                kind = key[0]
+                index = key[1] if kind == AGENT else self._obstacle_index.get(key)
+                if index is None:
+                    gone.add((i, key))  # no longer seen
+                    continue
+                if e.room is not None or e.lane is not None or e.backup is not None:
+                    continue  # a room, a lane, a backup end elsewhere
+                keys.append((i, key))
+                ci.append(i)
+                for which, lst in ((AGENT, agent_j), (RECT, rect_k), (CIRCLE, circle_k)):
+                    lst.append(index if kind == which else -1)
+        if not keys:
+            return gone
+        ci = np.asarray(ci, dtype=np.int64)
+        cj = np.asarray(agent_j, dtype=np.int64)
+        rk, ck = np.asarray(rect_k, dtype=np.int64), np.asarray(circle_k, dtype=np.int64)
+        shapes = np.empty((len(keys), 5))
+        a, r, c = cj >= 0, rk >= 0, ck >= 0
+        j = cj[a]
+        shapes[a] = np.column_stack([q[j], agents.length_m[j], agents.width_m[j]])
+        shapes[r] = obstacles.rects[rk[r]]
+        circles = obstacles.circles[ck[c]]
+        # a circle counts as its bounding square (as in _blocks)
+        shapes[c] = np.column_stack(
+            [circles[:, 0], circles[:, 1], np.zeros(len(circles)), 2 * circles[:, 2],
+             2 * circles[:, 2]]
+        )  # fmt: skip
+        blocks = kernels.still_blocks(
+            ci, cj, shapes, kernels._f64(self.goal), kernels._f64(q), kernels._f64(self.length),
+            kernels._f64(self.width), kernels._f64(self.alpha), float(self.params.eta_m),
+        )  # fmt: skip
+        gone.update(k for k, b in zip(keys, blocks.tolist()) if not b)
+        return gone
+
+    def _next_in_sight(self, i, q, e, key, shape, wp) -> bool:
+        """Is the walk's next vertex (of its escape polygon ``wp``) in plain sight?"""
         if e.room is not None:
             return False
-        wp = self._waypoints(i, e, shape)
         nxt = wp[(e.waypoint + (1 if e.sigma < 0 else -1)) % len(wp)]
         clear = self._corridor_distance(q[i, :2], nxt, key, shape)
         return clear > self.half_diag[i] + LOS_MARGIN_M
@@ -769,20 +824,21 @@ class Avoidance:
         """rho_i: stand still while a higher-priority agent goes round you (lines 14-17, 35)."""
         n = self.n
         rho = np.ones(n)
-        partners: dict[int, set[int]] = {}  # sum_j I_ij of line 35
         escaped_by_higher = np.zeros(n, dtype=bool)
         engaged = list(compress(range(n), self.engaged))
-        for i in engaged:
-            for (kind, j), e in self.engaged[i].items():
-                if kind != AGENT or e.room is not None:
-                    continue
-                partners.setdefault(i, set()).add(j)
-                partners.setdefault(j, set()).add(i)
-                if i < j:
-                    escaped_by_higher[j] = True
-        involved = np.zeros(n, dtype=int)
-        for i, p in partners.items():
-            involved[i] = len(p)
+        # the walks round agents (not the make-room points): i goes round j
+        walks = [
+            (i, j)
+            for i in engaged
+            for (kind, j), e in self.engaged[i].items()
+            if kind == AGENT and e.room is None
+        ]
+        involved = np.zeros(n, dtype=int)  # sum_j I_ij of line 35: i's distinct partners
+        if walks:
+            i, j = np.array(walks, dtype=np.int64).T
+            escaped_by_higher[j[i < j]] = True
+            both = np.unique(np.concatenate([i * n + j, j * n + i]))  # (agent, partner) once
+            involved = np.bincount(both // n, minlength=n)
         yielding = escaped_by_higher
         if self.params.yield_rule == "paper":
             yielding &= involved < 2

@@ -1029,6 +1029,10 @@ def warm_up(params: ControlParams) -> None:
     kernels.segment_rect_dist1(-5.0, 0.0, 5.0, 0.0, 0.0, 0.0, 0.1, 3.0, 1.0)
     kernels.sweep_separation1(0.0, 0.0, 0.0, 3.0, 1.0, 5.0, 0.0, 4.0, 0.5, 0.2, 3.0, 1.0)
     kernels.vertices1(0.0, 0.0, 0.1, 3.0, 1.0, 0.5)
+    pair = np.array([0], dtype=np.int64), np.array([1], dtype=np.int64)
+    shape = np.array([[0.0, 1.5, 0.1, 3.0, 1.0]])
+    kernels.still_blocks(*pair, shape, q[:, :2].copy(), q, agents.length_m, agents.width_m,
+                         np.ones(3), 0.6)  # fmt: skip
     kernels.components(3, np.array([0, 1]), np.array([1, 2]))  # the clusters of _advance
     # the exact gaps and cross-cluster least gaps of _advance, Algorithm 1's least gaps
     # (measured: missed here, the first crowded step compiled them, 2-3 s, on a new install)

@@ -364,6 +364,32 @@ def sweep_separation1(x, y, phi, length, width, dx, dy, ox, oy, ophi, olength, o
     return best
 
 
+def still_blocks(ci, cj, shapes, goal, q, length, width, alpha, stay):
+    """Algorithm 1's release test (avoidance.Avoidance._blocks, ``for_engaging=False``) of
+    holonomic agents ci[k] against the objects shapes[k] (rows x, y, phi, length, width; a
+    circle as its bounding square), cj[k] the agent an object is (-1: an obstacle): does the
+    object still stand in the agent's way? The same scalar kernels in the same order."""
+    m = ci.shape[0]
+    out = np.empty(m, dtype=np.bool_)
+    for k in range(m):
+        i, j = ci[k], cj[k]
+        sx, sy, sphi, sl, sw = shapes[k, 0], shapes[k, 1], shapes[k, 2], shapes[k, 3], shapes[k, 4]
+        if j >= 0 and point_rect_dist1(goal[i, 0], goal[i, 1], sx, sy, sphi, sl, sw) <= alpha[i]:
+            # a neighbour on i's goal is not gone round, unless i sits on its goal too
+            mine = point_rect_dist1(
+                goal[j, 0], goal[j, 1], q[i, 0], q[i, 1], q[i, 2], length[i], width[i]
+            )
+            if mine > alpha[j]:
+                out[k] = False
+                continue
+        dx, dy = goal[i, 0] - q[i, 0], goal[i, 1] - q[i, 1]
+        sep = sweep_separation1(
+            q[i, 0], q[i, 1], q[i, 2], length[i], width[i], dx, dy, sx, sy, sphi, sl, sw
+        )
+        out[k] = sep <= stay
+    return out
+
+
 def vertices1(x, y, phi, length, width, inflate):
     """vertices of geometry.py for one rectangle: (4, 2), front-left first, clockwise."""
     c, s = math.cos(phi), math.sin(phi)
@@ -1374,6 +1400,7 @@ if HAVE_NUMBA:
     segment_rect_dist1 = _jit(segment_rect_dist1)
     sweep_separation1 = _jit(sweep_separation1)
     vertices1 = _jit(vertices1)
+    still_blocks = _jit(still_blocks)
 
 
 def agent_pairs_distance(q, length, width, i, j, use_numba=True) -> PairDistance:
