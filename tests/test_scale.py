@@ -217,10 +217,14 @@ def test_obstacle_candidates_every_pair_and_trees_agree(n_agents, n_obstacles, r
            if rects else np.column_stack([xy, rng.uniform(0.2, 3, n_obstacles)]))  # fmt: skip
     monkeypatch.setattr(neighbours, "BRUTE_FORCE_PAIRS", 10**9)
     a1, o1 = obstacle_candidates(q, reach, obs, rects)
+    with monkeypatch.context() as m:  # the numpy test of every pair (no numba)
+        m.setattr(neighbours.kernels, "HAVE_NUMBA", False)
+        a0, o0 = obstacle_candidates(q, reach, obs, rects)
     monkeypatch.setattr(neighbours, "BRUTE_FORCE_PAIRS", -1)
     a2, o2 = obstacle_candidates(q, reach, obs, rects)
     assert np.array_equal(a1, a2) and np.array_equal(o1, o2)
-    assert a1.dtype == a2.dtype == np.int64
+    assert np.array_equal(a0, a2) and np.array_equal(o0, o2)
+    assert a0.dtype == a1.dtype == a2.dtype == np.int64
 
 
 def test_obstacle_candidates_contain_every_obstacle_within_reach():

@@ -296,15 +296,22 @@ class PathFormation:
         self._t_k = 0.0
         self._s_k = self.start_m + x
         self._v_k = np.full(self.n, self.speed_mps)
+        self._arcs_at = None  # (t, s, v) of the last arcs_m: a step asks for them often
         # (s, q, dq/ds, dh/ds) of the last reference: a step asks for it thrice, twice at
         # the same arcs (before and after the road sets the speeds, which move only qdot)
         self._ref_at = None
 
     def arcs_m(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """(n,) arc lengths of the slots' references at time t, and their rates."""
+        """(n,) arc lengths of the slots' references at time t, and their rates (new arrays:
+        the caller's to change)."""
+        cached = self._arcs_at
+        if cached is not None and cached[0] == t:
+            return cached[1].copy(), cached[2].copy()
         s = self._s_k + self._v_k * (t - self._t_k)
         end = s >= self.slot_stop_m
-        return np.where(end, self.slot_stop_m, s), np.where(end, 0.0, self._v_k)
+        s, v = np.where(end, self.slot_stop_m, s), np.where(end, 0.0, self._v_k)
+        self._arcs_at = (t, s, v)
+        return s.copy(), v.copy()
 
     def origin_m(self, t: float) -> tuple[float, float]:
         """Arc length of the shape's origin at time t (where the foremost slot's offset puts
@@ -323,7 +330,7 @@ class PathFormation:
         s[slots] -= change
         self._s_k, self._t_k = s, t
         self.axle_ahead_m[slots] += change
-        self._ref_at = None
+        self._ref_at = self._arcs_at = None
 
     def set_speed(self, t: float, speed_mps: float) -> None:
         """From time t on, every slot's reference moves at ``speed_mps`` (a co-simulation
@@ -332,12 +339,15 @@ class PathFormation:
 
     def set_speeds(self, t: float, speeds_mps) -> None:
         """From time t on, slot i's reference moves at ``speeds_mps[i]`` along the path."""
-        v = np.broadcast_to(np.asarray(speeds_mps, dtype=float), (self.n,))
+        v = np.asarray(speeds_mps, dtype=float)
+        if v.shape != (self.n,):
+            v = np.broadcast_to(v, (self.n,))
         if not np.all(v >= 0):  # nan fails too
             raise ValueError(f"speed_mps: expected non-negative speeds, got {v}")
         self._s_k, _ = self.arcs_m(t)
         self._t_k = t
         self._v_k = v.copy()
+        self._arcs_at = None
 
     def clear_distance_m(
         self, t, rects, circles, half_width_m, lookahead_m, stops_m=(), step_m=LANE_SAMPLE_M

@@ -390,6 +390,28 @@ def still_blocks(ci, cj, shapes, goal, q, length, width, alpha, stay):
     return out
 
 
+def _within_reach(q, reach, obstacles, bound):
+    """neighbours.obstacle_candidates's test of every pair (agent-major), the same arithmetic:
+    sqrt(dx^2 + dy^2) <= reach[a] + bound[o]. Returns (agents, obstacles) index arrays."""
+    n, m = q.shape[0], obstacles.shape[0]
+    ai = np.empty(n * m, dtype=np.int64)
+    ok = np.empty(n * m, dtype=np.int64)
+    k = 0
+    for a in range(n):
+        for o in range(m):
+            dx = q[a, 0] - obstacles[o, 0]
+            dy = q[a, 1] - obstacles[o, 1]
+            if math.sqrt(dx * dx + dy * dy) <= reach[a] + bound[o]:
+                ai[k], ok[k] = a, o
+                k += 1
+    return ai[:k], ok[:k]
+
+
+def within_reach(q, reach, obstacles, bound):
+    """:func:`_within_reach`, compiled where numba is (its arguments made contiguous)."""
+    return _within_reach(_f64(q), _f64(reach), _f64(obstacles), _f64(bound))
+
+
 def vertices1(x, y, phi, length, width, inflate):
     """vertices of geometry.py for one rectangle: (4, 2), front-left first, clockwise."""
     c, s = math.cos(phi), math.sin(phi)
@@ -1213,12 +1235,14 @@ def _first_blocked(px, py, rects, circles, ref, half_width, mask, use_mask):
             row = rects[o] if o < n_r else circles[o - n_r]
             if not ((row[0] - ref[i, 0]) * fx + (row[1] - ref[i, 1]) * fy > 0):
                 continue  # not ahead of the slot's reference
+            c = s = hb = ha = 0.0
+            if o < n_r:  # the rectangle's frame, once for all its samples
+                c, s = math.cos(row[2]), math.sin(row[2])
+                hb, ha = row[3] / 2, row[4] / 2
             for j in range(m):
                 if o < n_r:  # point_rect of geometry.py
-                    c, s = math.cos(row[2]), math.sin(row[2])
                     dx, dy = px[i, j] - row[0], py[i, j] - row[1]
                     lx, ly = c * dx + s * dy, -s * dx + c * dy
-                    hb, ha = row[3] / 2, row[4] / 2
                     qx = _np_min(_np_max(lx, -hb), hb)
                     qy = _np_min(_np_max(ly, -ha), ha)
                     d = math.hypot(lx - qx, ly - qy)
@@ -1401,6 +1425,7 @@ if HAVE_NUMBA:
     sweep_separation1 = _jit(sweep_separation1)
     vertices1 = _jit(vertices1)
     still_blocks = _jit(still_blocks)
+    _within_reach = _jit(_within_reach)
 
 
 def agent_pairs_distance(q, length, width, i, j, use_numba=True) -> PairDistance:

@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from . import kernels
+
 # Choice: up to this many agent-obstacle pairs the candidates are found by testing every pair
 # (measured: 4 cars and 90 vehicles in fokr_bs_demo, two k-d trees cost more than the test)
 BRUTE_FORCE_PAIRS = 4096
@@ -51,6 +53,8 @@ def obstacle_candidates(q: np.ndarray, reach_m: np.ndarray, obstacles: np.ndarra
     if len(q) * len(obstacles) <= BRUTE_FORCE_PAIRS:
         # few agents or few obstacles (a platoon in a street): every pair at once is cheaper
         # than two trees; the same test, so the same pairs, already agent-major
+        if kernels.HAVE_NUMBA:  # one compiled loop (about ten numpy calls otherwise)
+            return kernels.within_reach(q, reach_m, obstacles, bound)
         dx = q[:, None, 0] - obstacles[None, :, 0]
         dy = q[:, None, 1] - obstacles[None, :, 1]
         ai, ok = np.nonzero(np.sqrt(dx * dx + dy * dy) <= reach_m[:, None] + bound[None, :])

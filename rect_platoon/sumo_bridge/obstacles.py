@@ -171,7 +171,7 @@ class Surroundings:
         self.static = static
         self.polygon_obstacles = polygon_obstacles
         self.polygon_types = None if polygon_types is None else set(polygon_types)
-        self._vehicles: dict[str, _Seen] = {}
+        self._vehicles: dict[str, tuple[float, float]] = {}  # vehicle -> (length, width)
         self._persons: dict[str, _Seen] = {}
         self._polygons: dict[str, tuple] = {}
         self._trails: dict[str, list] = {}  # long vehicle -> its front's way: [x, y] points
@@ -227,12 +227,12 @@ class Surroundings:
         )
 
     # ----- vehicles and persons -----------------------------------------------------------
-    def _vehicle_size(self, vid) -> _Seen:
-        seen = self._vehicles.get(vid)
-        if seen is None:
-            seen = _Seen(self.conn.vehicle.getLength(vid), self.conn.vehicle.getWidth(vid))
-            self._vehicles[vid] = seen
-        return seen
+    def _vehicle_size(self, vid) -> tuple[float, float]:
+        size = self._vehicles.get(vid)
+        if size is None:
+            size = (self.conn.vehicle.getLength(vid), self.conn.vehicle.getWidth(vid))
+            self._vehicles[vid] = size
+        return size
 
     def _person_size(self, pid) -> _Seen:
         seen = self._persons.get(pid)
@@ -269,16 +269,16 @@ class Surroundings:
         for vid in on_ids:
             if vid not in seen:
                 self._vehicle_size(vid)
-        sizes = [seen[vid] for vid in on_ids]
-        length = np.fromiter((s.length_m for s in sizes), float, len(sizes))
-        width = np.fromiter((s.width_m for s in sizes), float, len(sizes))
+        size = np.array([seen[vid] for vid in on_ids], dtype=float).reshape(-1, 2)
+        length, width = size[:, 0], size[:, 1]
         reach_of = np.column_stack([front[on], np.hypot(length, width) / 2 + length / 2])
         near = np.flatnonzero(_near(q, reach, reach_of, False))
         ids = [on_ids[k] for k in near.tolist()]
         front, length, width = front[on[near]], length[near], width[near]
         angle = np.array(list(map(direct(vehicle.getAngle), ids)), dtype=float)
-        parked = list(map(vehicle.isStoppedParking, ids))
-        speed = [0.0 if p else vehicle.getSpeed(v) for v, p in zip(ids, parked)]
+        parked = list(map(direct(vehicle.isStoppedParking), ids))
+        get_speed = direct(vehicle.getSpeed)
+        speed = [0.0 if p else get_speed(v) for v, p in zip(ids, parked)]
         x, y, h = front_to_centre(front[:, 0], front[:, 1], angle, length)
         v = np.asarray(speed, dtype=float)
         self._gathers += 1
