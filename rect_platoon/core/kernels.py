@@ -1362,6 +1362,8 @@ def nearest_twist(u, heading_rad, wheelbase_m, max_curvature_1pm, heading_weight
     n = u.shape[0]
 
     def each(a, dtype=np.float64):  # one per car
+        if np.ndim(a) == 0:  # one for all (np.full: a broadcast view and its copy cost more)
+            return np.full(n, a, dtype=dtype)
         return _contiguous(a if np.shape(a) == (n,) else np.broadcast_to(a, (n,)), dtype)
 
     heading, km = each(heading_rad), each(max_curvature_1pm)
