@@ -326,12 +326,15 @@ class Run:
 
 # ----- the two methods ------------------------------------------------------------------------
 def warm_up() -> None:
-    """One step of two agents close together, so that numba's kernels are compiled (or loaded
-    from its cache) before anything is timed."""
+    """The controller's own warm_up, and one step of two agents close together, so that
+    numba's kernels are compiled (or loaded from its cache) before anything is timed (without
+    the first, Algorithm 1's kernels were loaded in the first step that engaged, 46 ms)."""
     from rect_platoon.core.controller import FormationController
+    from rect_platoon.core.controller import warm_up as controller_warm_up
     from rect_platoon.core.formations import Formation
     from rect_platoon.core.model import Agents, ControlParams, Obstacles
 
+    controller_warm_up(ControlParams())
     f = Formation("points", 2, points=((10.0, 0.0, 0.0), (-10.0, 0.0, 0.0)))
     ctl = FormationController(ControlParams(), Agents(np.full(2, 3.0), np.full(2, 1.0)), f)
     ctl.step(0.0, np.array([[-1.8, 0.0, 0.0], [1.8, 0.0, np.pi]]), DT, Obstacles())
