@@ -53,3 +53,13 @@ def test_paper_scenario(name, step_s, seed, tmp_path):
             f"formed at {summary['formation_time_s']:.2f} s, the paper reports "
             f"{PAPER_FORMATION_S[name]} s"
         )
+
+
+def test_the_scenario_files_line_is_back_in_formation_within_its_40_s(tmp_path):
+    # seed 1 at 0.05 s (README's first command): agents 9 and 10 ended side by side in each
+    # other's slots; the yield of 10 ended with the walk of 9 round it, 10 drove on into 9, and
+    # the line formed only at 44.6 s (avoidance.Avoidance._priorities: a yield outlasts the walk)
+    sc = load(Path(__file__).resolve().parents[1] / "scenarios" / "paper_line_obstacles.toml")
+    summary = run(sc, tmp_path).summary
+    assert summary["formation_time_s"] is not None and summary["formation_time_s"] <= 40.0
+    assert summary["min_agent_gap_m"] > 0 and summary["min_obstacle_gap_m"] > 0

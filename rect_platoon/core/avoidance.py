@@ -24,7 +24,8 @@ docs/model.md):
   up a car length first, and the engagement lasts until that backup ends.
 * Yielding (lines 14-17, 35). An agent stands still (rho = 0) while a higher-priority agent
   (smaller index) goes round it; with ``yield_rule = "paper"`` not while it is engaged with
-  two or more agents.
+  two or more agents. Choice (``"strict"``): it goes on standing after that walk has ended
+  while the walker still stands in its way, for at most stall_time_s (Avoidance._priorities).
 * Side (lines 18-21). sigma = -1 (pass on the left, clockwise round o) if
   Lambda = max x^e + min x^e of o's corners in the escape frame is >= 0, else +1. For a circle,
   the sign of its centre's x^e [69], [70].
@@ -194,6 +195,10 @@ class Avoidance:
         # every agent tracking: the mode column _priorities starts from (an object array's
         # copy: np.full of a str is a Python loop, 56 us at n = 1000 against 4)
         self._all_tracking = np.full(n, TRACKING, dtype=object)
+        # the agent each one last yielded to (-1: none), and until when it may go on yielding
+        # once that agent's walk round it has ended (_priorities)
+        self._yielded_to = np.full(n, -1)
+        self._yield_until = np.full(n, -np.inf)
 
     def remapped(self, old_of_new, length_m, width_m, car=None) -> "Avoidance":
         """The bookkeeping for a new set of agents: ``old_of_new[a]`` is new agent a's index
@@ -226,6 +231,10 @@ class Avoidance:
             new._last_rho[a] = self._last_rho[o]
             new._lane_miss[a] = self._lane_miss[o]
             new.on_lane[a] = self.on_lane[o]
+            yielded = int(self._yielded_to[o])
+            if yielded in new_of_old:  # a yield to an agent still there goes on
+                new._yielded_to[a] = new_of_old[yielded]
+                new._yield_until[a] = self._yield_until[o]
         return new
 
     # ----- the objects an agent can engage ------------------------------------------------
@@ -423,7 +432,7 @@ class Avoidance:
                     self.target[i] = np.nan
                     self._target_key[i] = None
 
-        return self._priorities()
+        return self._priorities(t, q, agents)
 
     def _releases(self, engaged, q, agents, obstacles) -> set:
         """(i, key) of the holonomic agents ``engaged`` whose engagement with ``key`` line 31
@@ -472,6 +481,31 @@ class Avoidance:
         )  # fmt: skip
         gone.update(k for k, b in zip(keys, blocks.tolist()) if not b)
         return gone
+
+    def _yield_on(self, t, q, agents, walks, yielding) -> None:
+        """The yields that outlast the walk that began them (see _priorities); ``yielding``
+        is changed in place."""
+        first: dict[int, int] = {}  # j yields to the highest-priority agent going round it
+        for i, j in walks:
+            if i < j:
+                first[j] = min(i, first.get(j, i))
+        for j, i in first.items():
+            self._yielded_to[j] = i
+        walked = np.flatnonzero(yielding)
+        self._yield_until[walked] = t + self.params.stall_time_s
+        waiting = np.flatnonzero((self._yielded_to >= 0) & ~yielding)
+        if not waiting.size:
+            return
+        for j in waiting.tolist():
+            i = int(self._yielded_to[j])
+            key = (AGENT, i)
+            if (
+                t <= self._yield_until[j]
+                and self._sweep_separation(j, self._shape(key, q, agents, None), q)[0] <= 0.0
+            ):
+                yielding[j] = True
+            else:
+                self._yielded_to[j] = -1
 
     def _next_in_sight(self, i, q, e, key, shape, wp) -> bool:
         """Is the walk's next vertex (of its escape polygon ``wp``) in plain sight?"""
@@ -537,6 +571,13 @@ class Avoidance:
                 return False
         if key[0] == CIRCLE:
             shape = (shape[0], shape[1], 0.0, 2 * shape[2], 2 * shape[2])
+        sep, stay = self._sweep_separation(i, shape, q)
+        return sep <= (0.0 if for_engaging else stay)
+
+    def _sweep_separation(self, i, shape, q) -> tuple[float, float]:
+        """How far agent i's rectangle, swept straight to its goal, stays off the rectangle
+        ``shape`` (negative: they overlap), and the hysteresis an engagement keeps (eta; 0
+        for a car)."""
         d = self.goal[i] - q[i, :2]
         heading, stay = q[i, 2], self.params.eta_m
         if self.car[i]:
@@ -550,7 +591,7 @@ class Avoidance:
         sep = self._geo.sweep(
             q[i, 0], q[i, 1], heading, self.length[i], self.width[i], d[0], d[1], *shape
         )
-        return sep <= (0.0 if for_engaging else stay)
+        return sep, stay
 
     def _engage(self, i, key, shape, t, q, formation_heading):
         """Record t_io (line 5), rebuild the frame at p_i(t_e), t_e = t_io, pick a side."""
@@ -820,8 +861,19 @@ class Avoidance:
         self.target[i] = best_point
         self._target_key[i] = best_key
 
-    def _priorities(self):
-        """rho_i: stand still while a higher-priority agent goes round you (lines 14-17, 35)."""
+    def _priorities(self, t, q, agents):
+        """rho_i: stand still while a higher-priority agent goes round you (lines 14-17, 35).
+
+        Choice (``yield_rule = "strict"``): and after its walk round you has ended, while it
+        still stands in your way (your rectangle swept straight to your goal touches it), for
+        at most stall_time_s after its last pass. Why: a walk round a neighbour ends as soon
+        as the neighbour no longer stands in the walker's way, which for a swapped pair in a
+        moving line (each beside the other's slot) came within half a second, long before the
+        walker had left the yielder's way; the yielder then drove on into it, the potentials
+        held the two side by side, and Algorithm 1 engaged them again and again (the line past
+        its obstacles, seed 1 at 0.05 s: agents 9 and 10 from 30 s to 43 s, in formation at
+        44.6 s; with this rule at 38.6 s).
+        """
         n = self.n
         rho = np.ones(n)
         escaped_by_higher = np.zeros(n, dtype=bool)
@@ -842,6 +894,8 @@ class Avoidance:
         yielding = escaped_by_higher
         if self.params.yield_rule == "paper":
             yielding &= involved < 2
+        else:
+            self._yield_on(t, q, agents, walks, yielding)
 
         rho[yielding] = 0.0
         self._last_rho = rho
