@@ -361,7 +361,7 @@ class Avoidance:
         for i in engaged:
             eng = self.engaged[i]
             for key in list(eng):
-                if not self.car[i] and self._geo.compiled:
+                if not self.car[i] and self._geo.compiled:  # tested at once above
                     if (i, key) in gone:
                         del eng[key]
                     continue
@@ -443,33 +443,31 @@ class Avoidance:
         gone: set = set()
         if not self._geo.compiled:
             return gone
-        keys, ci, agent_j, rect_k, circle_k = [], [], [], [], []
+        keys, ci, kinds, index = [], [], [], []  # each test: its agent, the object's kind, index
         for i in engaged:
             if self.car[i]:
                 continue
             for key, e in self.engaged[i].items():
-                kind = key[0]
-                index = key[1] if kind == AGENT else self._obstacle_index.get(key)
-                if index is None:
+                k = key[1] if key[0] == AGENT else self._obstacle_index.get(key)
+                if k is None:
                     gone.add((i, key))  # no longer seen
                     continue
                 if e.room is not None or e.lane is not None or e.backup is not None:
                     continue  # a room, a lane, a backup end elsewhere
                 keys.append((i, key))
                 ci.append(i)
-                for which, lst in ((AGENT, agent_j), (RECT, rect_k), (CIRCLE, circle_k)):
-                    lst.append(index if kind == which else -1)
+                kinds.append(key[0])
+                index.append(k)
         if not keys:
             return gone
-        ci = np.asarray(ci, dtype=np.int64)
-        cj = np.asarray(agent_j, dtype=np.int64)
-        rk, ck = np.asarray(rect_k, dtype=np.int64), np.asarray(circle_k, dtype=np.int64)
+        ci, index, kinds = np.asarray(ci, np.int64), np.asarray(index, np.int64), np.array(kinds)
+        a, r, c = kinds == AGENT, kinds == RECT, kinds == CIRCLE
+        cj = np.where(a, index, -1)  # the agent an object is (-1: an obstacle)
         shapes = np.empty((len(keys), 5))
-        a, r, c = cj >= 0, rk >= 0, ck >= 0
-        j = cj[a]
+        j = index[a]
         shapes[a] = np.column_stack([q[j], agents.length_m[j], agents.width_m[j]])
-        shapes[r] = obstacles.rects[rk[r]]
-        circles = obstacles.circles[ck[c]]
+        shapes[r] = obstacles.rects[index[r]]
+        circles = obstacles.circles[index[c]]
         # a circle counts as its bounding square (as in _blocks)
         shapes[c] = np.column_stack(
             [circles[:, 0], circles[:, 1], np.zeros(len(circles)), 2 * circles[:, 2],
